@@ -2,6 +2,9 @@
 #   make demo   build the shipped demo bed and run it
 #   make test   run the test suite
 #   make bench  write the benchmark reports under benchmarks/
+#   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
+#               still water, tilt tests before and after, analysis into
+#               docs/figures/paper_mixed (about 15 minutes on one core)
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -9,7 +12,10 @@ PY      = $(VENV)/bin/python
 BEDSIM  = $(VENV)/bin/bedsim
 OUT    ?= out
 
-.PHONY: demo test bench env clean
+PAPER   = $(OUT)/paper_mixed
+FIGS   ?= docs/figures/paper_mixed
+
+.PHONY: demo test bench env clean paper-figures
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -32,6 +38,20 @@ bench: env
 	$(PY) scripts/bench_build.py --out benchmarks/build_bed.md
 	$(PY) scripts/bench_run.py --out benchmarks/run.md
 	$(PY) scripts/compare_bed_methods.py --out benchmarks/bed_methods.md
+
+# The paper's pocket-angle experiment ("Hiding and pocket friction angles"):
+# the bed under the turbulent series, then still water until every grain rests.
+paper-figures: env
+	mkdir -p $(PAPER) $(FIGS)
+	$(BEDSIM) build-bed configs/paper_mixed.yaml -o $(PAPER)/bed.nc
+	$(BEDSIM) run configs/paper_mixed.yaml --bed $(PAPER)/bed.nc -o $(PAPER)/run.nc \
+	    --set time.output_interval=0.05
+	$(BEDSIM) run configs/paper_mixed.yaml --bed $(PAPER)/run.nc -o $(PAPER)/settle.nc \
+	    --set forcing.mean=0 --set time.duration=2.0 --set time.output_interval=0.1
+	$(BEDSIM) tilt-test $(PAPER)/bed.nc -o $(PAPER)/tilt_before.nc
+	$(BEDSIM) tilt-test $(PAPER)/settle.nc -o $(PAPER)/tilt_after.nc
+	$(BEDSIM) analyze $(PAPER)/run.nc --tilt-before $(PAPER)/tilt_before.nc \
+	    --tilt-after $(PAPER)/tilt_after.nc -o $(FIGS)
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -10,6 +10,8 @@ it. Validation, defaults, the frozen section records and the README table
 Public API::
 
     load_case(path, sets=())                       -> Case
+    load_tool_file(path, section, sets=())         -> Tilt | Analyze (tilt-test, analyze)
+    tool_options(section, raw, *, source, ...)     -> Tilt | Analyze
     case_from_text(text, *, source="<text>", base_dir=None, sets=()) -> Case
     apply_overrides(raw, sets)                     -> dict   (``--set a.b=value``)
     defaults_markdown()                            -> str
@@ -56,6 +58,9 @@ __all__ = [
     "case_from_dict",
     "apply_overrides",
     "defaults_markdown",
+    "TOOL_SCHEMAS",
+    "tool_options",
+    "load_tool_file",
 ]
 
 SET = "--set"  # the "file" named by errors that come from an override
@@ -310,6 +315,34 @@ PARTICLE_KEYS: tuple[Key, ...] = (
     Key("fixed", "bool", False, "-", "The grain never moves."),
 )
 
+TOOL_SCHEMAS: dict[str, tuple[Key, ...]] = {
+    # Sections of the case files of `tilt-test` and `analyze`, which read
+    # output files and take the run's case from them; nothing else belongs there.
+    "tilt": (
+        Key("tilt.input", "path", None, "-",
+            "tilt-test: bed or run file to tilt (required in a tilt-test case file)."),
+        Key("tilt.frame", "int", -1, "-",
+            "tilt-test: frame of the input file (negative counts from the end)."),
+        Key("tilt.method", "choice", "exact", "-",
+            "tilt-test: `exact` (critical tilt of each pivot in closed form) or `stepping` "
+            "(the engine's initiation-of-motion test at tilts growing by `tilt.step_deg`).",
+            choices=("exact", "stepping")),
+        Key("tilt.step_deg", "float", 0.05, "deg", "tilt-test: tilt increment of `stepping`.",
+            gt=0, le=5, when=("tilt.method", ("stepping",))),
+    ),
+    "analyze": (
+        Key("analyze.runs", "paths", None, "-",
+            "analyze: run files (required in an analyze case file)."),
+        Key("analyze.tilt_before", "path", None, "-",
+            "analyze: tilt file of the bed before the flow."),
+        Key("analyze.tilt_after", "path", None, "-",
+            "analyze: tilt file of the bed after the flow."),
+        Key("analyze.tau_c", "float", 0.06, "-",
+            "analyze: critical Shields stress of the Fernandez-Luque & van Beek curve.", gt=0),
+        Key("analyze.bin_width", "float", 0.5, "-", "analyze: width of the D/D50 bins.", gt=0),
+    ),
+}
+
 _BY_PATH: dict[str, Key] = {k.path: k for k in SCHEMA}
 _TOP_KEYS: tuple[Key, ...] = tuple(k for k in SCHEMA if not k.section)
 SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(k.section for k in SCHEMA if k.section))
@@ -347,11 +380,11 @@ assert [f.name for f in dataclasses.fields(Particle)] == [k.name for k in PARTIC
 
 _PYTYPES = {"float": float | None, "int": int | None, "bool": bool | None,
             "str": str | None, "choice": str | None, "path": str | None,
-            "particles": tuple[Particle, ...] | None}
+            "paths": tuple[str, ...] | None, "particles": tuple[Particle, ...] | None}
 
 
-def _make_section_class(section: str) -> type:
-    keys = _SECTION_KEYS[section]
+def _make_section_class(section: str, keys: Sequence[Key] | None = None) -> type:
+    keys = _SECTION_KEYS[section] if keys is None else keys
     cls = dataclasses.make_dataclass(
         section.capitalize(), [(k.name, _PYTYPES[k.type]) for k in keys], frozen=True)
     cls.__module__ = __name__
@@ -362,7 +395,9 @@ def _make_section_class(section: str) -> type:
 
 
 SECTION_CLASSES: dict[str, type] = {s: _make_section_class(s) for s in SECTIONS}
+TOOL_CLASSES: dict[str, type] = {s: _make_section_class(s, keys) for s, keys in TOOL_SCHEMAS.items()}
 globals().update({cls.__name__: cls for cls in SECTION_CLASSES.values()})
+globals().update({cls.__name__: cls for cls in TOOL_CLASSES.values()})
 
 
 @dataclass(frozen=True)
@@ -544,6 +579,13 @@ def _coerce(k: Key, v: Any, path: str, ctx: _Ctx) -> Any:
         if not isinstance(v, bool):
             raise ctx.error(path, f"must be true or false, got {_show(v)}")
         return v
+    if t == "paths":
+        if isinstance(v, str):
+            v = [v]
+        if not isinstance(v, (list, tuple)) or not v:
+            raise ctx.error(path, f"must be a list of file names, got {_show(v)}")
+        one = dataclasses.replace(k, type="path")
+        return tuple(_coerce(one, item, f"{path}[{i}]", ctx) for i, item in enumerate(v))
     if t in ("str", "choice", "path"):
         if not isinstance(v, str):
             raise ctx.error(path, f"must be text (quote it), got {_show(v)}")
@@ -849,8 +891,43 @@ def case_from_text(text: str, *, source: str = "<text>", base_dir: str | None = 
                           check_files=check_files)
 
 
-def load_case(path: str | os.PathLike, sets: Sequence[str] = ()) -> Case:
-    """Read, override and validate a YAML case file."""
+def tool_options(section: str, raw: Any, *, source: str, base_dir: str | None = None,
+                 sets: Sequence[str] = (), check_files: bool = True):
+    """Validate the options of ``tilt-test`` or ``analyze`` (``section`` is
+    ``tilt`` or ``analyze``): ``raw`` is a mapping that holds at most ``name``
+    and that section (a case file of those commands, or the command-line
+    options gathered under the section). Returns the frozen section record.
+    """
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, Mapping):
+        raise InputError(source, None, f"a case file must be a mapping of sections, got {_show(raw)}")
+    merged, overridden = _apply(raw, sets) if sets else (dict(raw), frozenset())
+    ctx = _Ctx(file=source, base_dir=os.path.abspath(base_dir or os.getcwd()),
+               overrides=overridden, check_files=check_files)
+    for name in merged:
+        if name not in ("name", section):
+            if name in SECTIONS or name == "seed":
+                raise ctx.error(str(name), f"only 'name' and '{section}' belong here: the grains "
+                                "and the run's case come from the output files")
+            raise ctx.error(str(name), "unknown key; " + _suggest(str(name), [section], ""))
+    keys = TOOL_SCHEMAS[section]
+    given = merged.get(section)
+    if given is None:
+        given = {}
+    if not isinstance(given, Mapping):
+        names = ", ".join(k.name for k in keys)
+        raise ctx.error(section, f"must be a mapping of keys ({names}), got {_show(given)}")
+    valid = [k.name for k in keys]
+    for name in given:
+        if name not in valid:
+            raise ctx.error(f"{section}.{name}", "unknown key; " + _suggest(str(name), valid, section + "."))
+    vals = _validate_section(keys, given, ctx, {})
+    return TOOL_CLASSES[section](**vals)
+
+
+def read_case_text(path: str | os.PathLike) -> str:
+    """The text of a case file; a missing or unreadable file is an :class:`InputError`."""
     file = os.fspath(path)
     try:
         with open(file, encoding="utf-8") as fh:
@@ -863,7 +940,21 @@ def load_case(path: str | os.PathLike, sets: Sequence[str] = ()) -> Case:
         raise InputError(file, None, f"is not UTF-8 text ({exc.reason})") from None
     except OSError as exc:
         raise InputError(file, None, f"cannot read it ({exc.strerror})") from None
-    raw = parse_yaml(text, file)
+    return text
+
+
+def load_tool_file(path: str | os.PathLike, section: str, sets: Sequence[str] = ()):
+    """Read a ``tilt-test`` or ``analyze`` case file: see :func:`tool_options`."""
+    file = os.fspath(path)
+    raw = parse_yaml(read_case_text(file), file)
+    return tool_options(section, raw, source=file,
+                        base_dir=os.path.dirname(os.path.abspath(file)), sets=sets)
+
+
+def load_case(path: str | os.PathLike, sets: Sequence[str] = ()) -> Case:
+    """Read, override and validate a YAML case file."""
+    file = os.fspath(path)
+    raw = parse_yaml(read_case_text(file), file)
     return case_from_dict(raw, source=file, base_dir=os.path.dirname(os.path.abspath(file)),
                           sets=sets, default_name=Path(file).stem or "case")
 
@@ -896,6 +987,7 @@ def defaults_markdown() -> str:
     rows = ["| key | default | unit | meaning |", "|---|---|---|---|"]
     keys = list(SCHEMA) + [dataclasses.replace(k, path=f"scene.particles[].{k.path}")
                            for k in PARTICLE_KEYS]
+    keys += [k for tool in TOOL_SCHEMAS.values() for k in tool]
     for k in keys:
         unit = "" if k.unit == "-" else k.unit
         rows.append(f"| `{k.path}` | {default(k)} | {unit} | {meaning(k)} |")

@@ -129,5 +129,110 @@ def run_cmd(case_file, bed_file, output, sets, quiet):
                    f"{moving} moving at the end", err=True)
 
 
+def _is_netcdf(path: str) -> bool:
+    """True for a NetCDF-3 or NetCDF-4 (HDF5) file, False for anything else
+    (a case file); a missing input is an :class:`InputError`."""
+    try:
+        with open(path, "rb") as fh:
+            magic = fh.read(8)
+    except FileNotFoundError:
+        raise InputError(path, None, "no such file") from None
+    except OSError as exc:
+        raise InputError(path, None, f"cannot read it ({exc.strerror})") from None
+    return magic.startswith(b"CDF") or magic == b"\x89HDF\r\n\x1a\n"
+
+
+def _tool_options(section, inputs, listed_key, cli_sets, sets):
+    """The validated ``tilt`` / ``analyze`` options: from the case file when
+    the one input is YAML, else from the output files named; command-line
+    options (``cli_sets``) and ``--set`` apply on top."""
+    from .case import load_tool_file, tool_options
+
+    if len(inputs) == 1 and not _is_netcdf(inputs[0]):
+        opts = load_tool_file(inputs[0], section, list(sets) + cli_sets)
+        if getattr(opts, listed_key) is None:
+            raise InputError(inputs[0], f"{section}.{listed_key}",
+                             "required in a case file of this command (the file(s) to read)")
+        return opts
+    for path in inputs:
+        if not _is_netcdf(path):
+            raise InputError(path, None, "not a NetCDF file (give one case file, or output files)")
+    value = inputs[0] if listed_key == "input" else list(inputs)
+    return tool_options(section, {section: {listed_key: value}}, source="command line",
+                        sets=list(sets) + cli_sets)
+
+
+def _option_sets(section, **given):
+    """Command-line options as ``--set`` overrides of the section's keys."""
+    return [f"{section}.{key}={value}" for key, value in given.items() if value is not None]
+
+
+@main.command("tilt-test")
+@click.argument("input_file", metavar="IN.nc|CASE.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, metavar="TILT.nc", help="Tilt file to write.")
+@click.option("--frame", type=int, default=None,
+              help="Frame of a run file (default: the last; negative counts from the end).")
+@click.option("--method", type=click.Choice(["exact", "stepping"]), default=None,
+              help="exact (closed form, default) or stepping (tilt in steps of --step-deg).")
+@click.option("--step-deg", type=float, default=None, help="Tilt step of stepping [deg].")
+@_set_option
+@_quiet_option
+def tilt_cmd(input_file, output, frame, method, step_deg, sets, quiet):
+    """Pocket friction angles of the surface grains of a bed or run file
+    (the numerical tilting board)."""
+    try:
+        opts = _tool_options("tilt", [input_file], "input",
+                             _option_sets("tilt", frame=frame, method=method, step_deg=step_deg),
+                             sets)
+        out = _output_path(output)
+        from .tilt import tilt_test
+
+        angle = tilt_test(opts.input, out, opts)
+    except InputError as err:
+        _fail(err)
+    if not quiet:
+        import numpy as np
+
+        ok = np.isfinite(angle)
+        click.echo(f"{out}: {int(ok.sum())} surface grains, pocket angle median "
+                   f"{np.median(angle[ok]) if ok.any() else float('nan'):.2f} deg, "
+                   f"mean {np.mean(angle[ok]) if ok.any() else float('nan'):.2f} deg "
+                   f"({opts.method})", err=True)
+
+
+@main.command("analyze")
+@click.argument("inputs", metavar="RUN.nc [RUN.nc ...] | CASE.yaml", nargs=-1, required=True,
+                type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, metavar="OUTDIR",
+              help="Folder for summary.csv and the figures (created if missing).")
+@click.option("--tilt-before", default=None, metavar="TILT.nc",
+              help="Tilt file of the bed before the flow.")
+@click.option("--tilt-after", default=None, metavar="TILT.nc",
+              help="Tilt file of the bed after the flow.")
+@click.option("--tau-c", type=float, default=None,
+              help="Critical Shields stress of the Fernandez-Luque & van Beek curve (0.06).")
+@click.option("--bin-width", type=float, default=None, help="Width of the D/D50 bins (0.5).")
+@_set_option
+@_quiet_option
+def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets, quiet):
+    """Summary table (printed and summary.csv) and the paper's figures
+    from run and tilt files."""
+    try:
+        opts = _tool_options("analyze", list(inputs), "runs",
+                             _option_sets("analyze", tilt_before=tilt_before,
+                                          tilt_after=tilt_after, tau_c=tau_c,
+                                          bin_width=bin_width), sets)
+        out = _output_path(output)
+        if out.exists() and not out.is_dir():
+            raise InputError("-o", None, f"'{out}' exists and is not a folder")
+        from .analysis import analyze, format_table
+
+        rows = analyze(list(opts.runs), out, tilt_before=opts.tilt_before,
+                       tilt_after=opts.tilt_after, tau_c=opts.tau_c, bin_width=opts.bin_width)
+    except InputError as err:
+        _fail(err)
+    click.echo(format_table(rows))
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

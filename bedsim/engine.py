@@ -43,7 +43,7 @@ from .collisions import binary_impact, impact_on_rest, reduced, stokes_number
 from .contacts import CONE_TOL, FLOOR, is_locked, nnls
 from .forcing import sample_at
 from .geometry import min_image
-from .jit import jit
+from .jit import cycles, jit
 from .motion import (constrained_accel, project_onto_supports, remove_normal_velocity,
                      support_normal, tangential_mass)
 from .neighbours import fill, gather, gather_box
@@ -63,6 +63,15 @@ zeroed (``STAT_EVENT_CAP`` counts these)."""
 (STAT_STEPS, STAT_STARTS, STAT_STOPS, STAT_REBOUNDS, STAT_DAMPED, STAT_BINARY,
  STAT_REFUSED, STAT_LOSSES, STAT_AMBIGUOUS, STAT_EVENT_CAP, STAT_REST_EVALS,
  STAT_THRESHOLDS, STAT_MOVING_STEPS, STAT_DEGENERATE, STAT_JAMS, N_STATS) = range(16)
+
+# Cycle counters of the engine's phases, in the same array after the event
+# counters. They are for the benchmark report only (bedsim.jit.cycles) and
+# never reach an output file, which must not depend on the machine.
+(PHASE_GRID, PHASE_REST, PHASE_MOVING, PHASE_WAKE, PHASE_SUPPORTS, PHASE_INTEGRATE,
+ PHASE_COLLIDE, N_COUNTERS) = range(N_STATS, N_STATS + 8)
+PHASE_NAMES = ("cell list and slack", "resting grains (verdicts, thresholds, starts)",
+               "moving grains (all of advance)", "  wake search", "  support selection",
+               "  integration (RK4, projection, contact loss)", "  collision search")
 
 STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_impacts",
               "refused_steps", "contact_losses", "ambiguous_contact_sets", "event_cap_hits",
@@ -831,11 +840,14 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
         vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
         margin = vmag * h + 10.0 * g * h * h + slack
         nwc = 0
+        c0 = cycles()
         if prm.drag_on and prm.wake_on:
             nwc = wake_candidates(i, x0, r, margin, pos, radius, head, nxt, dims, sizes, prm.wake_search,
                                   prm.r_max, cand, wc)
             if nwc < 0:
                 nwc = 0
+        c1 = cycles()
+        stats[PHASE_WAKE] += c1 - c0
         if need_select:
             kt = resting_contacts(i, x0, r, pos, vel, radius, state, fixed, head, nxt, dims, sizes, prm,
                                   slack, cand, idx, nrm, dinv)
@@ -877,6 +889,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
             settle_on_supports(i, x0, v0, tt, sups, k, wc, nwc, pos, vel, radius, vol, useries,
                                zeta, area, prm, scr, lam)
             need_select = False
+        c0 = cycles()
+        stats[PHASE_SUPPORTS] += c0 - c1
         ok = rk4(i, x0, v0, tt, h, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta, area,
                  prm, scr, x1, v1, lam)
         if not ok:
@@ -892,9 +906,12 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                                   useries, zeta, area, prm, scr, xs, vs, lam)
             _path_point(i, x0, v0, tt, s_loss, sups, k, wc, nwc, pos, vel, radius, vol, useries,
                         zeta, area, prm, scr, x1, v1, lam)
+        c1 = cycles()
+        stats[PHASE_INTEGRATE] += c1 - c0
         s_col, j_col = earliest_collision(i, x0, v0, tt, s_loss, x1, v1, sups, k, wc, nwc,
                                           pos, vel, radius, vol, state, fixed, head, nxt, dims,
                                           sizes, useries, zeta, area, prm, slack, scr, xs, vs, lam)
+        stats[PHASE_COLLIDE] += cycles() - c1
         if s_col <= s_loss and j_col != NONE:
             if s_col == 0.0 and j_col == last_zero and (forced == j_col
                                                         or vstart >= prm.rest_speed):
@@ -1092,27 +1109,45 @@ def _slack(vel, state, fixed, prm):
 
 
 @jit
+def rest_step(i, t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u_hi, makers, ratios,
+              head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats, step,
+              last_eval):
+    """Resting grain ``i`` at the step that begins at ``t``: True if it
+    begins to move (then it is already on its supports, to be advanced)."""
+    if valid[i] and not prm.direct:
+        if state[i] == 5:
+            return False
+        u = local_velocity(pos[i], t, useries, prm)
+        if u_lo[i] <= u <= u_hi[i]:
+            return False
+    holds, kt = evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims,
+                              sizes, useries, zeta, area, prm, slack, scr, valid, u_lo, u_hi,
+                              makers, ratios, stats, step, last_eval)
+    if holds or kt < 0:
+        return False
+    u = local_velocity(pos[i], t, useries, prm)
+    begin_motion(i, u, kt, pos, vel, radius, vol, state, sup, valid, makers, ratios, head,
+                 nxt, dims, sizes, zeta, area, prm, slack, scr, stats)
+    return True
+
+
+@jit
 def step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi, makers,
                ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, crossing,
                stats, step, last_eval):
     """Grain ``i`` through the step that begins at ``t``."""
     if state[i] >= 4:
-        if valid[i] and not prm.direct:
-            if state[i] == 5:
-                return
-            u = local_velocity(pos[i], t, useries, prm)
-            if u_lo[i] <= u <= u_hi[i]:
-                return
-        holds, kt = evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims,
-                                  sizes, useries, zeta, area, prm, slack, scr, valid, u_lo, u_hi,
-                                  makers, ratios, stats, step, last_eval)
-        if holds or kt < 0:
+        c0 = cycles()
+        starts = rest_step(i, t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u_hi,
+                           makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm,
+                           slack, scr, stats, step, last_eval)
+        stats[PHASE_REST] += cycles() - c0
+        if not starts:
             return
-        u = local_velocity(pos[i], t, useries, prm)
-        begin_motion(i, u, kt, pos, vel, radius, vol, state, sup, valid, makers, ratios, head,
-                     nxt, dims, sizes, zeta, area, prm, slack, scr, stats)
+    c0 = cycles()
     advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, ratios, head, nxt,
             dims, sizes, useries, zeta, area, prm, slack, scr, crossing, stats)
+    stats[PHASE_MOVING] += cycles() - c0
 
 
 @jit
@@ -1126,9 +1161,11 @@ def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid
     n = pos.shape[0]
     for s in range(nsteps):
         t = (step0 + s) * prm.dt
+        c0 = cycles()
         if fill(pos, n, head, nxt, dims, sizes) >= 0:
             return s, GRID_OVERFLOW
         slack = _slack(vel, state, fixed, prm)
+        stats[PHASE_GRID] += cycles() - c0
         for i in range(n):
             if fixed[i]:
                 continue

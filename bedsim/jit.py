@@ -29,3 +29,30 @@ def jit(func=None, **overrides):
         return lambda f: numba.njit(**flags)(f)
     return numba.njit(**flags)(func)
 
+
+
+def _make_cycle_counter():
+    """A compiled ``cycles()`` returning the CPU's cycle counter (LLVM's
+    ``readcyclecounter``, RDTSC on x86; 0 where the target has none). Used
+    only to split the engine's time into phases for the benchmark report;
+    its values never reach an output file."""
+    from llvmlite import ir
+    from numba.core import cgutils, types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _read(typingctx):
+        def codegen(context, builder, signature, args):
+            fnty = ir.FunctionType(ir.IntType(64), [])
+            fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.readcyclecounter")
+            return builder.call(fn, [])
+        return types.int64(), codegen
+
+    @jit
+    def cycles():
+        return _read()
+
+    return cycles
+
+
+cycles = _make_cycle_counter()

@@ -14,6 +14,7 @@ resolved case as YAML), ``d50``, ``d50_number``, ``Conventions`` and one
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import os
 from pathlib import Path
@@ -56,6 +57,19 @@ def provenance_attrs(case, *, d50, d50_number, title):
     }
 
 
+def _grain_vars(ds, diameter, fixed):
+    """The per-particle ``diameter`` [m] and ``fixed`` (int8) variables."""
+    d = ds.createVariable("diameter", "f8", ("particle",))
+    d.long_name = "grain diameter"
+    d.units = "m"
+    d[:] = diameter
+    f = ds.createVariable("fixed", "i1", ("particle",))
+    f.long_name = "1 for grains that never move"
+    f.flag_values = np.array([0, 1], dtype=np.int8)
+    f.flag_meanings = "free fixed"
+    f[:] = fixed
+
+
 def _define(ds, diameter, fixed, attrs):
     """Dimensions, variables and attributes of an empty bed/run file."""
     n = len(diameter)
@@ -82,15 +96,7 @@ def _define(ds, diameter, fixed, attrs):
     c = ds.createVariable("n_contacts", "i1", ("time", "particle"))
     c.long_name = "number of touching neighbours, the floor counted as one"
     c.units = "1"
-    d = ds.createVariable("diameter", "f8", ("particle",))
-    d.long_name = "grain diameter"
-    d.units = "m"
-    d[:] = diameter
-    f = ds.createVariable("fixed", "i1", ("particle",))
-    f.long_name = "1 for grains that never move"
-    f.flag_values = np.array([0, 1], dtype=np.int8)
-    f.flag_meanings = "free fixed"
-    f[:] = fixed
+    _grain_vars(ds, diameter, fixed)
     u = ds.createVariable("u_forcing", "f8", ("time",))
     u.long_name = "forcing velocity at x = 0 (scaled)"
     u.units = "m s-1"
@@ -117,6 +123,21 @@ def _append_frame(ds, time, pos, vel, state, n_contacts, u_forcing):
     ds["u_forcing"][k] = u_forcing
 
 
+@contextlib.contextmanager
+def _atomic(path):
+    """An open NetCDF-4 dataset on a temporary file beside ``path``, renamed
+    into place when the block succeeds: a failure leaves nothing behind."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.part")
+    try:
+        with netCDF4.Dataset(tmp, "w", format="NETCDF4") as ds:
+            yield ds
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
 def write_bed(path, bed, case):
     """Write a bed file (one frame at t = 0, at rest, no flow).
 
@@ -127,16 +148,9 @@ def write_bed(path, bed, case):
     attrs = provenance_attrs(case, d50=bed.d50, d50_number=bed.d50_number,
                              title=f"bedsim bed '{case.name}' ({case.bed.method} deposition)")
     attrs["bed_method"] = case.bed.method
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.part")
-    try:
-        with netCDF4.Dataset(tmp, "w", format="NETCDF4") as ds:
-            _define(ds, bed.diameter, bed.fixed, attrs)
-            _append_frame(ds, 0.0, bed.pos, np.zeros_like(bed.pos), bed.state,
-                          bed.n_contacts, 0.0)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with _atomic(path) as ds:
+        _define(ds, bed.diameter, bed.fixed, attrs)
+        _append_frame(ds, 0.0, bed.pos, np.zeros_like(bed.pos), bed.state, bed.n_contacts, 0.0)
     return path
 
 
@@ -197,3 +211,46 @@ class RunWriter:
                 ds.setncattr(key, value)
         self._frames.clear()
         self._flux.clear()
+
+
+def write_tilt(path, *, angle, carriers, surface, diameter, fixed, pos, attrs):
+    """Write a tilt file (CONTRACT.md): ``pocket_angle`` [degree] per
+    particle (NaN off the surface, for fixed grains and for grains that
+    cannot rest untilted), ``carriers``, ``surface``, ``diameter``,
+    ``fixed`` and the tilted frame's positions; the attributes of ``attrs``
+    plus ``pocket_angle_median`` and ``pocket_angle_mean`` [degree].
+    Written to a temporary file and renamed into place."""
+    ok = np.isfinite(angle)
+    attrs = dict(attrs)
+    attrs["pocket_angle_median"] = float(np.median(angle[ok])) if ok.any() else float("nan")
+    attrs["pocket_angle_mean"] = float(np.mean(angle[ok])) if ok.any() else float("nan")
+    attrs["pocket_angle_count"] = int(ok.sum())
+    with _atomic(path) as ds:
+        ds.createDimension("particle", len(angle))
+        for key, value in attrs.items():
+            ds.setncattr(key, value)
+        p = ds.createVariable("particle", "i4", ("particle",))
+        p.long_name = "particle index, in the order of the input file"
+        p[:] = np.arange(len(angle), dtype=np.int32)
+        a = ds.createVariable("pocket_angle", "f8", ("particle",))
+        a.long_name = "pocket friction angle: downstream tilt of gravity at which the grain moves"
+        a.units = "degree"
+        a.comment = "NaN where the grain is not at the surface, is fixed, or cannot rest untilted"
+        a[:] = angle
+        c = ds.createVariable("carriers", "i1", ("particle",))
+        c.long_name = ("contacts carrying the grain at onset: 1 it climbs over one grain, "
+                       "2 over the saddle of two, 0 it rests at every tilt; -1 not computed")
+        c.units = "1"
+        c[:] = carriers
+        s = ds.createVariable("surface", "i1", ("particle",))
+        s.long_name = "1 for grains at the top of the bed (top seen from straight above, carrying no other grain)"
+        s.flag_values = np.array([0, 1], dtype=np.int8)
+        s.flag_meanings = "buried surface"
+        s[:] = surface.astype(np.int8)
+        _grain_vars(ds, diameter, fixed)
+        for a_, (name, _dt, long_name, units) in enumerate(_FRAME_VARS[:3]):
+            v = ds.createVariable(name, "f8", ("particle",))
+            v.long_name = long_name + " in the tilted frame"
+            v.units = units
+            v[:] = pos[:, a_]
+    return path

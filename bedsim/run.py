@@ -17,7 +17,6 @@ from .contacts import count_contacts
 from .errors import InputError
 from .forcing import make_forcing
 from .grains import median_by_number, median_by_volume
-from .neighbours import fill
 from .output import RunWriter, provenance_attrs
 from .simulation import Grains, Simulation
 
@@ -62,6 +61,14 @@ def grains_from_file(path, case, frame=-1) -> Grains:
     return Grains(pos=pos, vel=vel, diameter=diameter, fixed=fixed)
 
 
+def fix_floor(grains, case):
+    """Grains touching the floor of a built or loaded bed never move, when
+    ``bed.fix_floor_grains`` (the immobile base)."""
+    if case.bed.fix_floor_grains:
+        on_floor = grains.pos[:, 2] - grains.diameter / 2.0 < case.collisions.tolerance
+        grains.fixed = grains.fixed | on_floor
+
+
 def initial_grains(case, bed_path=None, progress=None):
     """Grains the run starts from, and their D50 by volume and by number [m]."""
     if case.scene.particles is not None:
@@ -72,9 +79,8 @@ def initial_grains(case, bed_path=None, progress=None):
         bed = build_bed(case, progress=progress)
         grains = Grains(pos=bed.pos, vel=np.zeros_like(bed.pos), diameter=bed.diameter,
                         fixed=bed.fixed.astype(bool))
-    if case.scene.particles is None and case.bed.fix_floor_grains:
-        on_floor = grains.pos[:, 2] - grains.diameter / 2.0 < case.collisions.tolerance
-        grains.fixed = grains.fixed | on_floor
+    if case.scene.particles is None:
+        fix_floor(grains, case)
     return grains, median_by_volume(grains.diameter), median_by_number(grains.diameter)
 
 
@@ -93,11 +99,7 @@ def phi_scale(case, d50):
 def frame_contacts(sim):
     n = len(sim.radius)
     out = np.zeros(n, dtype=np.int64)
-    g = sim.grid
-    if fill(sim.pos, n, g.head, g.nxt, g.dims, g.sizes) >= 0:
-        sim._grid(float(sim.pos[:, 2].max()))
-        g = sim.grid
-        fill(sim.pos, n, g.head, g.nxt, g.dims, g.sizes)
+    g = sim.filled_grid()
     count_contacts(sim.pos, sim.radius, n, g.head, g.nxt, g.dims, g.sizes,
                    float(sim.radius.max()), sim.case.collisions.tolerance, out)
     return out.astype(np.int8)

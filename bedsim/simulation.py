@@ -26,7 +26,7 @@ from . import engine
 from .deposition import cell_size
 from .drag import slice_areas
 from .forcing import Forcing
-from .neighbours import allocate
+from .neighbours import allocate, fill
 from .params import make_params
 
 
@@ -75,7 +75,7 @@ class Simulation:
         self.u_hi = np.zeros(n)
         self.makers = np.full((n, ns), -1, dtype=np.int64)
         self.ratios = np.full((n, ns), np.inf)
-        self.stats = np.zeros(engine.N_STATS, dtype=np.int64)
+        self.stats = np.zeros(engine.N_COUNTERS, dtype=np.int64)  # event counters, then phase cycles
         self.last_eval = np.full(n, -10, dtype=np.int64)
         self.crossing = np.zeros(1)
         self.ur2_sum = np.zeros(n)
@@ -99,6 +99,17 @@ class Simulation:
     def _grid(self, top):
         self.grid = allocate(self.case.domain.length, self.case.domain.width, self._cell,
                              2.0 * top + 4.0 * self._cell, len(self.radius))
+
+    def filled_grid(self):
+        """The cell list filled with the current positions (regrown if a
+        grain lies above it), for searches outside the engine's loop."""
+        n = len(self.radius)
+        g = self.grid
+        if fill(self.pos, n, g.head, g.nxt, g.dims, g.sizes) >= 0:
+            self._grid(float(self.pos[:, 2].max()))
+            g = self.grid
+            fill(self.pos, n, g.head, g.nxt, g.dims, g.sizes)
+        return g
 
     def classify(self):
         """States at the current time, nothing moved (frame 0)."""
@@ -149,4 +160,11 @@ class Simulation:
             return np.where(self.u02_sum > 0, self.ur2_sum / self.u02_sum, np.nan)
 
     def stats_dict(self):
+        """The engine's event counters by name (deterministic)."""
         return {name: int(self.stats[k]) for k, name in enumerate(engine.STAT_NAMES)}
+
+    def phase_cycles(self):
+        """CPU cycles spent in each phase of the step, by name (machine-
+        dependent: for benchmark reports, never for output files)."""
+        return {name: int(self.stats[engine.N_STATS + k])
+                for k, name in enumerate(engine.PHASE_NAMES)}

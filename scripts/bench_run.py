@@ -8,7 +8,10 @@ time 0.1 s, u_bar = 0.70 m/s, tau* about 0.12):
   repetitions of a stretch of simulated time, after a warm-up that compiles
   the kernels and lets the first transient pass);
 - the mean fraction of grains in motion;
-- the engine's event counters per moving grain-step (where the time goes);
+- the share of the time per phase: the engine's phases from cycle counters
+  inside the compiled step (bedsim.jit.cycles), and the per-frame work of
+  `bedsim run` (contact counts and the hiding sample) timed from Python;
+- the engine's event counters per moving grain-step;
 - the same for a bed three times as deep (3300 grains, same box): resting and
   locked grains should add next to nothing.
 
@@ -37,7 +40,8 @@ import numpy as np  # noqa: E402
 
 from bedsim.case import load_case  # noqa: E402
 from bedsim.forcing import make_forcing  # noqa: E402
-from bedsim.run import initial_grains, shields  # noqa: E402
+from bedsim.jit import cycles  # noqa: E402
+from bedsim.run import frame_contacts, initial_grains, shields  # noqa: E402
 from bedsim.simulation import Simulation  # noqa: E402
 
 
@@ -48,19 +52,40 @@ def measure(sets, stretch, repeats, warmup):
     sim = Simulation(case, grains, forcing, d50)
     sim.classify()
     steps = int(round(stretch / sim.dt))
+    every = max(1, int(round(case.time.output_interval / sim.dt)))
     sim.advance(int(round(warmup / sim.dt)))
     rates, moving = [], []
-    stats0 = sim.stats.copy()
+    stats0 = sim.stats_dict()
+    phases0 = sim.phase_cycles()
+    engine_cycles = 0
+    frame_wall = engine_wall = 0.0
     for _ in range(repeats):
         before = sim.stats_dict()["moving_grain_steps"]
-        t0 = time.perf_counter()
-        sim.advance(steps)
-        wall = time.perf_counter() - t0
+        wall = 0.0
+        done = 0
+        while done < steps:
+            chunk = min(every, steps - done)
+            t0 = time.perf_counter()
+            c0 = cycles()
+            sim.advance(chunk)
+            engine_cycles += cycles() - c0
+            t1 = time.perf_counter()
+            sim.sample_hiding()  # what `bedsim run` does at every output frame
+            frame_contacts(sim)
+            t2 = time.perf_counter()
+            engine_wall += t1 - t0
+            frame_wall += t2 - t1
+            wall += t2 - t0
+            done += chunk
         rates.append(stretch / wall)
         moving.append((sim.stats_dict()["moving_grain_steps"] - before) / steps / len(sim.radius))
-    counts = {k: int(v) for k, v in zip(sim.stats_dict(), sim.stats - stats0)}
+    counts = {k: v - stats0[k] for k, v in sim.stats_dict().items()}
+    total = engine_wall + frame_wall
+    shares = {k: (v - phases0[k]) / engine_cycles * engine_wall / total
+              for k, v in sim.phase_cycles().items()}
+    shares["output frames (contacts, hiding sample; Python)"] = frame_wall / total
     return dict(n=len(sim.radius), tau=shields(case, forcing, d50), rate=statistics.median(rates),
-                rates=rates, moving=float(np.mean(moving)), counts=counts,
+                rates=rates, moving=float(np.mean(moving)), counts=counts, shares=shares,
                 grain_steps=statistics.median(rates) / sim.dt * len(sim.radius),
                 fixed=int(grains.fixed.sum()))
 
@@ -101,7 +126,18 @@ def main():
         f"Cost when only the buried layers grow (3x deeper bed, same box): {ratio:.2f}x slower; "
         f"target within 1.5x: **{'PASS' if ratio <= 1.5 else 'FAIL'}**.",
         "",
-        "Where the time goes: events per moving grain-step (engine counters over the timed stretches).",
+        "Share of the wall time per phase (indented rows are parts of the row above them; "
+        "the rest of the moving-grain time is coming to rest, impacts and cache invalidation).",
+        "",
+        "| phase | paper size | 3x deeper |",
+        "|---|---:|---:|",
+    ]
+    for key in base["shares"]:
+        lines.append(f"| {key.replace(' ', '&nbsp;', 2) if key.startswith(' ') else key} "
+                     f"| {base['shares'][key]:.1%} | {deep['shares'][key]:.1%} |")
+    lines += [
+        "",
+        "Events per moving grain-step (engine counters over the timed stretches).",
         "",
         "| counter | paper size | 3x deeper |",
         "|---|---:|---:|",

@@ -13,6 +13,7 @@ import yaml
 from bedsim.case import (
     PARTICLE_KEYS,
     SCHEMA,
+    TOOL_SCHEMAS,
     Case,
     CaseLoader,
     Particle,
@@ -20,7 +21,9 @@ from bedsim.case import (
     case_from_text,
     defaults_markdown,
     load_case,
+    load_tool_file,
     parse_yaml,
+    tool_options,
 )
 from bedsim.errors import InputError
 
@@ -696,7 +699,10 @@ def test_defaults_markdown_lists_every_key():
         assert f"| `{k.path}` |" in table, k.path
     for k in PARTICLE_KEYS:
         assert f"| `scene.particles[].{k.path}` |" in table, k.path
-    assert len(lines) == 2 + len(SCHEMA) + len(PARTICLE_KEYS)
+    tool_keys = [k for keys in TOOL_SCHEMAS.values() for k in keys]
+    for k in tool_keys:
+        assert f"| `{k.path}` |" in table, k.path
+    assert len(lines) == 2 + len(SCHEMA) + len(PARTICLE_KEYS) + len(tool_keys)
     row = next(line for line in lines if line.startswith("| `grains.min` |"))
     assert "mean/5" in row and "| m |" in row
     row = next(line for line in lines if line.startswith("| `time.dt` |"))
@@ -711,3 +717,33 @@ def test_schema_matches_case_records():
         rec = case if not k.section else getattr(case, k.section)
         assert hasattr(rec, k.name), k.path
     assert isinstance(case, Case)
+
+
+# --------------------------------------------------------------------------
+# Case files of tilt-test and analyze
+# --------------------------------------------------------------------------
+
+def test_tool_options_defaults_and_paths(tmp_path):
+    (tmp_path / "a.nc").write_bytes(b"")
+    (tmp_path / "b.nc").write_bytes(b"")
+    (tmp_path / "t.yaml").write_text("analyze: {runs: [a.nc, b.nc], tau_c: 0.05}\n")
+    opts = load_tool_file(tmp_path / "t.yaml", "analyze")
+    assert opts.runs == (str(tmp_path / "a.nc"), str(tmp_path / "b.nc"))
+    assert opts.tau_c == 0.05 and opts.bin_width == 0.5 and opts.tilt_before is None
+    tilt = tool_options("tilt", {}, source="x", sets=["tilt.method=stepping"])
+    assert (tilt.method, tilt.step_deg, tilt.frame, tilt.input) == ("stepping", 0.05, -1, None)
+
+
+@pytest.mark.parametrize("text, key, words", [
+    ("analyze: {runs: [missing.nc]}", "analyze.runs[0]", "no such file"),
+    ("analyze: {runs: []}", "analyze.runs", "list of file names"),
+    ("analyze: {bin_widht: 0.5}", "analyze.bin_widht", "did you mean"),
+    ("domain: {length: 1.0}", "domain", "only 'name' and 'analyze'"),
+    ("analyze: {tau_c: -1}", "analyze.tau_c", "must be > 0"),
+])
+def test_tool_options_errors_name_the_key(tmp_path, text, key, words):
+    (tmp_path / "t.yaml").write_text(text + "\n")
+    with pytest.raises(InputError) as err:
+        load_tool_file(tmp_path / "t.yaml", "analyze")
+    msg = str(err.value)
+    assert msg.startswith(str(tmp_path / "t.yaml")) and key in msg and words in msg

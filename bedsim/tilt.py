@@ -1,0 +1,345 @@
+"""The numerical tilting board: pocket friction angles of the grains at the
+bed surface (the paper's section "Hiding and pocket friction angles").
+
+For each grain at the surface, every other grain is held fixed and gravity
+is tilted downstream (toward +x) by an angle ``b``::
+
+    g_vec(b) = g (sin b, 0, -cos b)
+
+In still water the only load on a resting grain is its submerged weight
+along ``g_vec``, so drag, buoyancy and added mass do not change the answer.
+The grain can rest while non-negative normal forces of its contacts balance
+that load, i.e. while the unit vector ``d(b) = (-sin b, 0, cos b)`` lies in
+the cone ``C`` spanned by its contact normals ``n_j`` (PHYSICS.md section 4).
+Its *pocket friction angle* is the tilt at which it begins to move,
+
+    b* = sup { b in [0, 90 deg] : d(b') in C for every b' <= b }.
+
+``C`` is convex and ``d(b)`` runs along a great circle, so the tilts at which
+the grain can rest form one interval ``[0, b*]``. The arc leaves ``C``
+through a face spanned by two normals ``n_i, n_j`` (the grain then rolls over
+the saddle of those two) or through an edge ``n_i`` lying in the x-z plane
+(it climbs straight over that one). Two methods:
+
+- ``exact``: ``d(b)`` crosses the plane of ``n_i, n_j`` where
+  ``d(b) . (n_i x n_j) = 0``, i.e. ``tan b = c_z / c_x`` with
+  ``c = n_i x n_j``. Every pair gives one candidate tilt; the arc is tested
+  between consecutive candidates, and ``b*`` is the candidate where it first
+  leaves ``C``. Closed form, exact to round-off.
+- ``stepping``: the paper's procedure. Gravity is tilted in increments of
+  ``tilt.step_deg`` and, at each tilt, the engine's own initiation-of-motion
+  test (:func:`bedsim.engine.rest_holds`, the verdict that starts a resting
+  grain moving in a run) is applied. The first tilt at which the grain
+  moves is reported: an upper bound, at most one step above ``b*``.
+
+A grain *at the top of the bed* is one whose top is seen from straight
+above (the vertical ray from its highest point ``(x, y, z + r)`` upward meets
+no other grain) and that carries no other grain (no touching neighbour has
+its centre higher than the grain's). The second condition matters: a grain
+that another one leans on cannot be tilted out alone (with its neighbour
+held fixed it is often locked), and on a tilting board the two would move
+together. Fixed grains and grains that cannot rest untilted (in flight in
+the frame) get NaN. A grain that still rests at 90 degrees (wedged against a
+downstream neighbour at its own height) gets 90.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .contacts import CONE_TOL, MAX_CONTACTS, find_contacts, in_cone, nnls
+from .engine import MAXC, resting_contacts, rest_holds
+from .jit import jit
+
+RIGHT = 0.5 * math.pi
+
+
+def surface_mask(pos, radius, length, width):
+    """Grains at the bed surface: the vertical ray up from the top of each
+    meets no other grain (periodic in x and y).
+
+    pos (N, 3) [m], radius (N,) [m]; returns (N,) bool.
+    """
+    n = len(radius)
+    xy = np.column_stack([np.mod(pos[:, 0], length), np.mod(pos[:, 1], width)])
+    tree = cKDTree(xy, boxsize=[length, width])
+    r_max = float(radius.max())
+    top = pos[:, 2] + radius
+    out = np.ones(n, dtype=bool)
+    for i, cand in enumerate(tree.query_ball_point(xy, r_max)):
+        cand = np.asarray(cand, dtype=np.int64)
+        cand = cand[cand != i]
+        if cand.size == 0:
+            continue
+        dx = xy[cand, 0] - xy[i, 0]
+        dy = xy[cand, 1] - xy[i, 1]
+        dx -= length * np.round(dx / length)
+        dy -= width * np.round(dy / width)
+        h2 = dx * dx + dy * dy
+        rj = radius[cand]
+        over = h2 < rj * rj
+        upper = pos[cand, 2] + np.sqrt(np.where(over, rj * rj - h2, 0.0))
+        out[i] = not np.any(over & (upper > top[i]))
+    return out
+
+
+@jit
+def carries_another(pos, radius, head, nxt, dims, sizes, r_max, tol, out):
+    """``out[i]`` True when a touching neighbour of grain ``i`` has its
+    centre higher than ``i``'s (it leans on ``i``). Returns -1, or the first
+    grain whose contact buffers overflowed."""
+    n = len(radius)
+    cand = np.empty(4096, dtype=np.int64)
+    idx = np.empty(MAX_CONTACTS, dtype=np.int64)
+    normals = np.empty((MAX_CONTACTS, 3))
+    c = np.empty(3)
+    for i in range(n):
+        for a in range(3):
+            c[a] = pos[i, a]
+        k = find_contacts(i, c, radius[i], pos, radius, n, head, nxt, dims, sizes, r_max,
+                          tol, cand, idx, normals)
+        if k < 0:
+            return i
+        out[i] = False
+        for p in range(k):
+            if normals[p, 2] < 0.0:
+                out[i] = True
+    return -1
+
+
+@jit
+def _tilted_up(b, d):
+    """``d = (-sin b, 0, cos b)``: the direction the contacts must push."""
+    d[0] = -math.sin(b)
+    d[1] = 0.0
+    d[2] = math.cos(b)
+
+
+@jit
+def critical_tilt(normals, k, lam):
+    """Pocket angle ``b*`` [rad] of a grain with ``k`` contact normals (rows
+    of ``normals``, unit vectors from each support to the grain), and the
+    number of contacts that carry it at ``b*`` (1: it climbs over one grain,
+    2: over the saddle of two, 0 when it rests at every tilt up to 90 deg).
+    NaN when it cannot rest untilted. ``lam`` is scratch of length >= k."""
+    d = np.empty(3)
+    _tilted_up(0.0, d)
+    if k == 0 or not in_cone(normals, k, d):
+        return np.nan, 0
+    cand = np.empty(k * (k - 1) // 2 + 2)
+    m = 0
+    cand[m] = 0.0
+    m += 1
+    for i in range(k):
+        for j in range(i + 1, k):
+            cx = normals[i, 1] * normals[j, 2] - normals[i, 2] * normals[j, 1]
+            cz = normals[i, 0] * normals[j, 1] - normals[i, 1] * normals[j, 0]
+            cy = normals[i, 2] * normals[j, 0] - normals[i, 0] * normals[j, 2]
+            if cx * cx + cy * cy + cz * cz < 1e-24:
+                continue  # parallel normals span no face
+            b = math.atan2(cz, cx)
+            if b < 0.0:
+                b += math.pi
+            if b >= math.pi:
+                b -= math.pi
+            if 0.0 < b < RIGHT:
+                cand[m] = b
+                m += 1
+    cand[m] = RIGHT
+    m += 1
+    c = np.sort(cand[:m])
+    for s in range(m - 1):
+        if c[s + 1] - c[s] <= 0.0:
+            continue
+        _tilted_up(0.5 * (c[s] + c[s + 1]), d)
+        if not in_cone(normals, k, d):
+            _tilted_up(c[s], d)
+            nnls(normals, k, d, lam)
+            carriers = 0
+            for j in range(k):
+                if lam[j] > CONE_TOL:
+                    carriers += 1
+            return c[s], carriers
+    return RIGHT, 0
+
+
+@jit
+def exact_angles(sel, pos, radius, head, nxt, dims, sizes, r_max, tol, angle, carriers):
+    """:func:`critical_tilt` of the grains ``sel`` (every other grain fixed)
+    into ``angle`` [rad] and ``carriers``. Returns -1, or the first grain
+    whose contact buffers overflowed."""
+    n = len(radius)
+    cand = np.empty(4096, dtype=np.int64)
+    idx = np.empty(MAX_CONTACTS, dtype=np.int64)
+    normals = np.empty((MAX_CONTACTS, 3))
+    lam = np.empty(MAX_CONTACTS)
+    c = np.empty(3)
+    for p in range(len(sel)):
+        i = sel[p]
+        for a in range(3):
+            c[a] = pos[i, a]
+        k = find_contacts(i, c, radius[i], pos, radius, n, head, nxt, dims, sizes, r_max,
+                          tol, cand, idx, normals)
+        if k < 0:
+            return i
+        angle[p], carriers[p] = critical_tilt(normals, k, lam)
+    return -1
+
+
+@jit
+def rests_at_tilt(sel, alive, pos, vel, radius, vol, area, prm, state, fixed, head, nxt, dims,
+                  sizes, out):
+    """The engine's resting verdict (still water, gravity as in ``prm``) for
+    the grains ``sel[p]`` with ``alive[p]``: ``out[p]`` True if it stays.
+    ``fixed`` should be all True, so that every neighbour counts as a
+    support. Returns -1, or the first grain whose buffers overflowed."""
+    cand = np.empty(4096, dtype=np.int64)
+    idx = np.empty(MAXC, dtype=np.int64)
+    nrm = np.empty((MAXC, 3))
+    dinv = np.empty(MAXC)
+    lam = np.empty(MAXC)
+    ns = area.shape[0]
+    fac = np.ones(ns)
+    mk = np.full(ns, -1, dtype=np.int64)
+    for p in range(len(sel)):
+        if not alive[p]:
+            continue
+        i = sel[p]
+        k = resting_contacts(i, pos[i], radius[i], pos, vel, radius, state, fixed, head, nxt, dims,
+                             sizes, prm, 0.0, cand, idx, nrm, dinv)
+        if k < 0:
+            return i
+        out[p] = k > 0 and rest_holds(i, 0.0, pos, vel, radius, vol, area, prm, fac, mk, nrm, k,
+                                      lam)
+    return -1
+
+
+def stepping_angles(sel, sim, step_deg):
+    """Pocket angles [rad] of grains ``sel`` by tilting in steps of
+    ``step_deg`` [deg] with the engine's resting verdict; NaN where the grain
+    moves untilted, 90 deg where it rests at every step below 90 deg.
+
+    ``sim`` is a :class:`bedsim.simulation.Simulation` in still water with
+    drag off; its gravity is replaced step by step."""
+    g = math.hypot(sim.prm.gx, sim.prm.gz)
+    grid = sim.grid
+    every = np.ones(len(sim.radius), dtype=np.bool_)
+    rest = np.full(len(sim.radius), 4, dtype=np.int8)
+    alive = np.ones(len(sel), dtype=np.bool_)
+    holds = np.zeros(len(sel), dtype=np.bool_)
+    angle = np.full(len(sel), RIGHT)
+    nsteps = int(math.ceil(90.0 / step_deg - 1e-9))
+    for s in range(nsteps):
+        b = math.radians(min(s * step_deg, 90.0))
+        prm = sim.prm._replace(gx=g * math.sin(b), gz=-g * math.cos(b))
+        holds[:] = True
+        code = rests_at_tilt(sel, alive, sim.pos, sim.vel, sim.radius, sim.vol, sim.area, prm,
+                             rest, every, grid.head, grid.nxt, grid.dims, grid.sizes, holds)
+        if code >= 0:
+            raise RuntimeError(f"contact buffers overflowed at grain {code}")
+        moved = alive & ~holds
+        angle[moved] = np.nan if s == 0 else b
+        alive &= holds
+        if not alive.any():
+            break
+    return angle
+
+
+def pocket_angles(sim, method="exact", step_deg=0.05):
+    """Pocket angles [deg] of every grain of ``sim`` (a still-water
+    :class:`bedsim.simulation.Simulation` with drag off), NaN where not at
+    the top of the bed, fixed, or unable to rest untilted; the number of
+    carrying contacts at onset (``exact`` only; -1 elsewhere); and the mask
+    of grains at the top of the bed."""
+    n = len(sim.radius)
+    g = sim.filled_grid()
+    r_max = float(sim.radius.max())
+    loaded = np.zeros(n, dtype=np.bool_)
+    if carries_another(sim.pos, sim.radius, g.head, g.nxt, g.dims, g.sizes, r_max, sim.prm.tol,
+                       loaded) >= 0:
+        raise RuntimeError("contact buffers overflowed")
+    surface = surface_mask(sim.pos, sim.radius, sim.prm.length, sim.prm.width) & ~loaded
+    sel = np.flatnonzero(surface & ~sim.fixed).astype(np.int64)
+    angle = np.full(n, np.nan)
+    carriers = np.full(n, -1, dtype=np.int8)
+    if method == "exact":
+        a = np.empty(len(sel))
+        c = np.empty(len(sel), dtype=np.int64)
+        code = exact_angles(sel, sim.pos, sim.radius, g.head, g.nxt, g.dims, g.sizes, r_max,
+                            sim.prm.tol, a, c)
+        if code >= 0:
+            raise RuntimeError(f"contact buffers overflowed at grain {code}")
+        carriers[sel] = np.where(np.isnan(a), -1, c)
+    else:
+        a = stepping_angles(sel, sim, step_deg)
+    angle[sel] = np.degrees(a)
+    return angle, carriers, surface
+
+
+def _input_cases(path):
+    """The case stored in a bed or run file, and the still-water copy the
+    tilting board uses (constant zero forcing, drag off, gravity untilted).
+    Also whether the file is a bed file and its number of frames."""
+    import netCDF4
+
+    from .case import case_from_dict, case_from_text, parse_yaml
+    from .errors import InputError
+
+    name = str(path)
+    try:
+        ds = netCDF4.Dataset(name, "r")
+    except OSError as err:
+        raise InputError(name, None, f"cannot be read as NetCDF ({err.strerror or err})") from None
+    with ds:
+        if "config" not in ds.ncattrs():
+            raise InputError(name, "config", "attribute missing: not a bedsim bed or run file")
+        text = str(ds.getncattr("config"))
+        is_bed = "bed_method" in ds.ncattrs()
+        times = np.asarray(ds["time"][:], dtype=float) if "time" in ds.variables else np.zeros(0)
+    case = case_from_text(text, source=name, check_files=False)
+    raw = parse_yaml(text, name)
+    raw["forcing"] = {"kind": "constant", "mean": 0.0}
+    raw.setdefault("physics", {})["drag"] = False
+    raw.setdefault("gravity", {})["tilt_deg"] = 0.0
+    still = case_from_dict(raw, source=name, check_files=False)
+    return case, still, is_bed, times
+
+
+def tilt_test(in_path, out_path, opts):
+    """``bedsim tilt-test``: pocket angles of the grains at the surface of
+    frame ``opts.frame`` of a bed or run file, written as a tilt file.
+    ``opts`` is the validated ``tilt`` section (:mod:`bedsim.case`).
+    Returns the angles [deg]."""
+    from .forcing import make_forcing
+    from .grains import median_by_number, median_by_volume
+    from .output import provenance_attrs, write_tilt
+    from .run import fix_floor, grains_from_file
+    from .simulation import Simulation
+
+    case, still, is_bed, times = _input_cases(in_path)
+    grains = grains_from_file(in_path, case, opts.frame)
+    if is_bed:  # as `run` will treat the bed (bed.fix_floor_grains)
+        fix_floor(grains, case)
+    d50, d50n = median_by_volume(grains.diameter), median_by_number(grains.diameter)
+    sim = Simulation(still, grains, make_forcing(still), d50)
+    angle, carriers, surface = pocket_angles(sim, opts.method, opts.step_deg or 0.0)
+    attrs = provenance_attrs(case, d50=d50, d50_number=d50n,
+                             title=f"bedsim tilt test of '{case.name}'")
+    attrs.update({
+        "source": str(in_path),
+        "source_kind": "bed" if is_bed else "run",
+        "frame_index": int(opts.frame % len(times)),
+        "frame_time": float(times[opts.frame]),
+        "tilt_method": opts.method,
+        "tilt_step_deg": float(opts.step_deg) if opts.step_deg else 0.0,
+        "surface_count": int(surface.sum()),
+        "comment": ("pocket angle: tilt of gravity toward +x at which a surface grain, every "
+                    "other grain held fixed, can no longer rest (bedsim.tilt)"),
+    })
+    write_tilt(out_path, angle=angle, carriers=carriers, surface=surface,
+               diameter=grains.diameter, fixed=sim.fixed.astype(np.int8), pos=sim.pos,
+               attrs=attrs)
+    return angle
