@@ -4,7 +4,7 @@
 #   make bench  write the benchmark reports under benchmarks/
 #   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
 #               still water, tilt tests before and after, analysis into
-#               docs/figures/paper_mixed (about 15 minutes on one core)
+#               docs/figures/paper_mixed (about 12 minutes on one core)
 
 PYTHON ?= python3
 VENV   ?= .venv

@@ -227,11 +227,16 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets,
             raise InputError("-o", None, f"'{out}' exists and is not a folder")
         from .analysis import analyze, format_table
 
-        rows = analyze(list(opts.runs), out, tilt_before=opts.tilt_before,
-                       tilt_after=opts.tilt_after, tau_c=opts.tau_c, bin_width=opts.bin_width)
+        summary = analyze(list(opts.runs), out, tilt_before=opts.tilt_before,
+                          tilt_after=opts.tilt_after, tau_c=opts.tau_c, bin_width=opts.bin_width)
     except InputError as err:
         _fail(err)
-    click.echo(format_table(rows))
+    click.echo(format_table(summary))
+    if not quiet:
+        click.echo(f"{summary.csv}; figures: " + ", ".join(Path(f).name for f in summary.figures),
+                   err=True)
+        for note in summary.notes:
+            click.echo(f"note: {note}", err=True)
 
 
 if __name__ == "__main__":  # pragma: no cover
