@@ -307,19 +307,33 @@ def find_contacts(i, c, r, pos, radius, n_settled, head, nxt, dims, sizes, r_max
 
 
 @jit
+def contact_buffers():
+    """Work arrays of :func:`contacts_of`: ``(cand, idx, normals, centre)``."""
+    return (np.empty(4096, dtype=np.int64), np.empty(MAX_CONTACTS, dtype=np.int64),
+            np.empty((MAX_CONTACTS, 3)), np.empty(3))
+
+
+@jit
+def contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs):
+    """:func:`find_contacts` of grain ``i`` where it is, among all grains;
+    indices and normals land in ``bufs[1]`` and ``bufs[2]``
+    (:func:`contact_buffers`)."""
+    cand, idx, normals, c = bufs
+    for a in range(3):
+        c[a] = pos[i, a]
+    return find_contacts(i, c, radius[i], pos, radius, radius.shape[0], head, nxt, dims, sizes,
+                         r_max, tol, cand, idx, normals)
+
+
+@jit
 def classify_rest(pos, radius, n, head, nxt, dims, sizes, r_max, tol, state, ncontact):
     """States of grains at rest: 5 (locked) or 4 (able to move), and their
     number of contacts (floor included). Returns -1, or the first grain whose
     contact buffers overflowed."""
-    cand = np.empty(4096, dtype=np.int64)
-    idx = np.empty(MAX_CONTACTS, dtype=np.int64)
-    normals = np.empty((MAX_CONTACTS, 3))
-    c = np.empty(3)
+    bufs = contact_buffers()
+    normals = bufs[2]
     for i in range(n):
-        for a in range(3):
-            c[a] = pos[i, a]
-        k = find_contacts(i, c, radius[i], pos, radius, n, head, nxt, dims, sizes, r_max,
-                          tol, cand, idx, normals)
+        k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
         if k < 0:
             return i
         ncontact[i] = k

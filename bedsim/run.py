@@ -29,15 +29,20 @@ def grains_from_scene(case) -> Grains:
                   fixed=np.array([bool(p.fixed) for p in ps]))
 
 
+def open_netcdf(name):
+    """``netCDF4.Dataset(name)`` for reading; a file that is not NetCDF is
+    an :class:`InputError`."""
+    try:
+        return netCDF4.Dataset(name, "r")
+    except OSError as err:
+        raise InputError(name, None, f"cannot be read as NetCDF ({err.strerror or err})") from None
+
+
 def grains_from_file(path, case, frame=-1) -> Grains:
     """Grains of a bed or run file (frame ``frame``, the last by default).
     The file's domain must be the case's."""
     name = str(path)
-    try:
-        ds = netCDF4.Dataset(name, "r")
-    except OSError as err:
-        raise InputError(name, None, f"cannot be read as NetCDF ({err.strerror or err})") from None
-    with ds:
+    with open_netcdf(name) as ds:
         for var in ("x", "y", "z", "diameter"):
             if var not in ds.variables:
                 raise InputError(name, var, "missing: not a bedsim bed or run file")

@@ -50,7 +50,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .contacts import CONE_TOL, MAX_CONTACTS, find_contacts, in_cone, nnls
+from .contacts import CONE_TOL, MAX_CONTACTS, contact_buffers, contacts_of, in_cone, nnls
 from .engine import MAXC, resting_contacts, rest_holds
 from .jit import jit
 
@@ -91,16 +91,10 @@ def carries_another(pos, radius, head, nxt, dims, sizes, r_max, tol, out):
     """``out[i]`` True when a touching neighbour of grain ``i`` has its
     centre higher than ``i``'s (it leans on ``i``). Returns -1, or the first
     grain whose contact buffers overflowed."""
-    n = len(radius)
-    cand = np.empty(4096, dtype=np.int64)
-    idx = np.empty(MAX_CONTACTS, dtype=np.int64)
-    normals = np.empty((MAX_CONTACTS, 3))
-    c = np.empty(3)
-    for i in range(n):
-        for a in range(3):
-            c[a] = pos[i, a]
-        k = find_contacts(i, c, radius[i], pos, radius, n, head, nxt, dims, sizes, r_max,
-                          tol, cand, idx, normals)
+    bufs = contact_buffers()
+    normals = bufs[2]
+    for i in range(len(radius)):
+        k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
         if k < 0:
             return i
         out[i] = False
@@ -171,18 +165,12 @@ def exact_angles(sel, pos, radius, head, nxt, dims, sizes, r_max, tol, angle, ca
     """:func:`critical_tilt` of the grains ``sel`` (every other grain fixed)
     into ``angle`` [rad] and ``carriers``. Returns -1, or the first grain
     whose contact buffers overflowed."""
-    n = len(radius)
-    cand = np.empty(4096, dtype=np.int64)
-    idx = np.empty(MAX_CONTACTS, dtype=np.int64)
-    normals = np.empty((MAX_CONTACTS, 3))
+    bufs = contact_buffers()
+    normals = bufs[2]
     lam = np.empty(MAX_CONTACTS)
-    c = np.empty(3)
     for p in range(len(sel)):
         i = sel[p]
-        for a in range(3):
-            c[a] = pos[i, a]
-        k = find_contacts(i, c, radius[i], pos, radius, n, head, nxt, dims, sizes, r_max,
-                          tol, cand, idx, normals)
+        k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
         if k < 0:
             return i
         angle[p], carriers[p] = critical_tilt(normals, k, lam)
@@ -283,17 +271,12 @@ def _input_cases(path):
     """The case stored in a bed or run file, and the still-water copy the
     tilting board uses (constant zero forcing, drag off, gravity untilted).
     Also whether the file is a bed file and its number of frames."""
-    import netCDF4
-
     from .case import case_from_dict, case_from_text, parse_yaml
     from .errors import InputError
+    from .run import open_netcdf
 
     name = str(path)
-    try:
-        ds = netCDF4.Dataset(name, "r")
-    except OSError as err:
-        raise InputError(name, None, f"cannot be read as NetCDF ({err.strerror or err})") from None
-    with ds:
+    with open_netcdf(name) as ds:
         if "config" not in ds.ncattrs():
             raise InputError(name, "config", "attribute missing: not a bedsim bed or run file")
         text = str(ds.getncattr("config"))
