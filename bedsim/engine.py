@@ -26,8 +26,9 @@ Arrays (N grains; all caller-owned):
 - ``pos`` (N, 3) [m], ``vel`` (N, 3) [m/s], ``radius`` (N,) [m], ``vol`` (N,) [m3]
 - ``state`` (N,) int8 1..5, ``fixed`` (N,) bool, ``sup`` (N, 2) int64 supports
   (grain index, ``FLOOR``, or ``NONE``), ``xu`` (N,) unwrapped x [m]
-- ``valid`` (N,) bool, ``u_lo``, ``u_hi`` (N,) [m/s], ``makers`` (N, ns)
-  int64 and ``ratios`` (N, ns): the cached verdicts of resting grains
+- ``valid`` (N,) int8 (``STALE``, ``CACHED``, ``UNCACHED``), ``u_lo``, ``u_hi``
+  (N,) [m/s], ``makers`` (N, ns) int64 and ``ratios`` (N, ns): the cached
+  verdicts of resting grains
 - ``acc`` (N,) float64: per-grain sums for analysis, ``acc_ur2`` and
   ``acc_u02`` of ``U_r^2`` and ``U_0^2 = u^2`` at every output sample
 - ``stats`` int64 counters (see ``STAT_*``)
@@ -51,6 +52,12 @@ from .wake import drag_force, slice_ratio, slice_wake, wake_candidates
 
 NONE = -2
 """Empty support slot."""
+
+# The cached verdict of a resting grain (``valid``, int8):
+STALE = 0     # a neighbour or wake maker changed since it was last looked at
+CACHED = 1    # its thresholds u_lo <= u <= u_hi hold until a neighbour changes
+UNCACHED = 2  # looked at, verdict not cached (it must be looked at every step),
+              # and nothing has changed around it since
 
 MAXC = 24
 """Contacts a grain can hold in the step's buffers."""
@@ -468,7 +475,7 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     lam = np.empty(MAXC)
     if is_locked(nrm, k):
         state[i] = 5
-        valid[i] = not carried
+        valid[i] = UNCACHED if carried else CACHED
         return True, k
     state[i] = 4
     moving_maker = False
@@ -492,18 +499,18 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
             ratios[i, s] = np.inf
     u = local_velocity(x, t, useries, prm)
     holds = rest_holds(i, u, pos, vel, radius, vol, area, prm, fac, mk, nrm, k, lam)
-    # Thresholds cost some hundred verdicts; a grain that needed a fresh
-    # look at the previous step too (a neighbour keeps moving) is cheaper
-    # looked at again than cached.
-    recent = step - last_eval[i] <= 1
+    # Thresholds cost some hundred verdicts; a grain looked at in the
+    # previous step and disturbed again since (a neighbour keeps moving) is
+    # cheaper looked at again than cached.
+    recent = step - last_eval[i] <= 1 and valid[i] == STALE
     last_eval[i] = step
     if prm.direct or moving_maker or carried or not holds or recent:
-        valid[i] = False
+        valid[i] = UNCACHED
     else:
         stats[STAT_THRESHOLDS] += 1
         u_hi[i] = _edge(i, u, 1.0, pos, vel, radius, vol, area, prm, fac, mk, nrm, k, lam)
         u_lo[i] = _edge(i, u, -1.0, pos, vel, radius, vol, area, prm, fac, mk, nrm, k, lam)
-        valid[i] = True
+        valid[i] = CACHED
     return holds, k
 
 
@@ -516,9 +523,9 @@ def invalidate_around(x, r, pos, radius, state, head, nxt, dims, sizes, prm, sla
     if m < 0:
         m = 0
         for j in range(valid.shape[0]):
-            valid[j] = False
+            valid[j] = STALE
     for p in range(m):
-        valid[cand[p]] = False
+        valid[cand[p]] = STALE
 
 
 @jit
@@ -537,20 +544,20 @@ def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, sl
                    head, nxt, dims, sizes, cand)
     if m < 0:
         for j in range(valid.shape[0]):
-            valid[j] = False
+            valid[j] = STALE
         return
     for p in range(m):
         j = cand[p]
-        if j == i or not valid[j] or state[j] != 4:
+        if j == i or valid[j] == STALE or state[j] != 4:
             continue
         for s in range(zeta.shape[0]):
             if makers[j, s] == i:
-                valid[j] = False
+                valid[j] = STALE
                 break
             q, _l, _h = slice_ratio(pos[j], radius[j], zeta[s], i, pos, radius, prm.length,
                                     prm.width, prm.wake_search)
             if q < ratios[j, s]:
-                valid[j] = False
+                valid[j] = STALE
                 break
 
 
@@ -768,7 +775,7 @@ def come_to_rest(i, nrm, k, pos, radius, vel, state, sup, head, nxt, dims, sizes
     sup[i, 0] = NONE
     sup[i, 1] = NONE
     state[i] = 5 if is_locked(nrm, k) else 4
-    valid[i] = False
+    valid[i] = STALE
     stats[STAT_STOPS] += 1
     _neighbours_changed(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
                         makers, ratios, cand)
@@ -1082,7 +1089,7 @@ def begin_motion(i, u, kt, pos, vel, radius, vol, state, sup, valid, makers, rat
     _set_supports(i, sup, state, idx, best, n)
     for q in range(3):
         vel[i, q] = 0.0
-    valid[i] = False
+    valid[i] = STALE
     stats[STAT_STARTS] += 1
     _neighbours_changed(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
                         makers, ratios, cand)
@@ -1114,7 +1121,7 @@ def rest_step(i, t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u_hi,
               last_eval):
     """Resting grain ``i`` at the step that begins at ``t``: True if it
     begins to move (then it is already on its supports, to be advanced)."""
-    if valid[i] and not prm.direct:
+    if valid[i] == CACHED and not prm.direct:
         if state[i] == 5:
             return False
         u = local_velocity(pos[i], t, useries, prm)
@@ -1191,7 +1198,7 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
         sup[i, 1] = NONE
         moving = vel[i, 0] != 0.0 or vel[i, 1] != 0.0 or vel[i, 2] != 0.0
         state[i] = 1 if (moving and not fixed[i]) else 4
-        valid[i] = False
+        valid[i] = STALE
     if fill(pos, n, head, nxt, dims, sizes) >= 0:
         return GRID_OVERFLOW
     slack = prm.tol

@@ -70,7 +70,7 @@ class Simulation:
         self.prm = make_params(case, d50=self.d50, r_max=float(self.radius.max()), forcing=forcing)
         self.area, self.zeta = slice_areas(case.wake.slices)
         ns = len(self.zeta)
-        self.valid = np.zeros(n, dtype=np.bool_)
+        self.valid = np.zeros(n, dtype=np.int8)  # engine.STALE
         self.u_lo = np.zeros(n)
         self.u_hi = np.zeros(n)
         self.makers = np.full((n, ns), -1, dtype=np.int64)

@@ -91,23 +91,49 @@ def slice_ratio(x, r, zeta, j, pos, radius, length, width, search):
 def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
                fac, maker, ratio):
     """Wake factor ``fac[k]`` (``f_k``), maker index ``maker[k]`` (-1: unshaded)
-    and best ratio ``ratio[k]`` (``l_d / h_p``, inf if unshaded) per slice."""
-    for k in range(zeta.shape[0]):
-        best = np.inf
-        bj = -1
-        bl = 0.0
-        bh = 0.0
-        for p in range(nc):
-            j = cand[p]
-            q, ld, hp = slice_ratio(x, r, zeta[k], j, pos, radius, length, width, search)
-            if q < best:
-                best, bj, bl, bh = q, j, ld, hp
-        maker[k] = bj
-        ratio[k] = best
-        if bj < 0:
+    and best ratio ``ratio[k]`` (``l_d / h_p``, inf if unshaded) per slice.
+
+    The same numbers as :func:`slice_ratio` for every slice and candidate
+    (ties go to the earlier candidate), with the candidate's cross-section
+    in the plane ``y = y_i`` computed once for all slices: this loop is the
+    engine's most frequent."""
+    ns = zeta.shape[0]
+    bl = np.zeros(ns)
+    bh = np.zeros(ns)
+    xface = np.empty(ns)
+    for k in range(ns):
+        ratio[k] = np.inf
+        maker[k] = -1
+        xface[k] = x[0] - r * math.sqrt(max(0.0, 1.0 - zeta[k] * zeta[k]))
+    for p in range(nc):
+        j = cand[p]
+        dy = min_image(pos[j, 1] - x[1], width)
+        rj = radius[j]
+        if dy * dy >= rj * rj:
+            continue
+        hw = math.sqrt(rj * rj - dy * dy)
+        if pos[j, 2] + hw <= x[2] - r or pos[j, 2] - hw >= x[2] + r:
+            continue  # j's section lies wholly above or below the grain's slices
+        for k in range(ns):
+            dz = pos[j, 2] - (x[2] + r * zeta[k])
+            if dz >= hw or dz <= -hw:
+                continue
+            hp = dz + hw
+            ld = xface[k] - pos[j, 0]
+            ld -= length * math.floor(ld / length)
+            if ld <= 0.0 or ld > search:
+                continue
+            q = ld / hp
+            if q < ratio[k]:
+                ratio[k] = q
+                maker[k] = j
+                bl[k] = ld
+                bh[k] = hp
+    for k in range(ns):
+        if maker[k] < 0:
             fac[k] = 1.0
         else:
-            f = math.erf((bl - offset * bh) / (5.0 * bh))
+            f = math.erf((bl[k] - offset * bh[k]) / (5.0 * bh[k]))
             fac[k] = min(1.0, max(0.0, f))
 
 
