@@ -90,13 +90,33 @@ def measure(sets, stretch, repeats, warmup):
                 fixed=int(grains.fixed.sum()))
 
 
+def whole_run():
+    """Wall time [s] of one whole `bedsim run` of configs/paper_mixed.yaml
+    (5 simulated s, output included, from a built bed), and its simulated s."""
+    import subprocess
+    import tempfile
+
+    case = load_case(ROOT / "configs" / "paper_mixed.yaml")
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "bedsim"]
+        subprocess.run(cmd + ["build-bed", str(ROOT / "configs" / "paper_mixed.yaml"), "-o",
+                              f"{tmp}/bed.nc", "-q"], check=True)
+        t0 = time.perf_counter()
+        subprocess.run(cmd + ["run", str(ROOT / "configs" / "paper_mixed.yaml"), "--bed",
+                              f"{tmp}/bed.nc", "-o", f"{tmp}/run.nc", "-q"], check=True)
+        return time.perf_counter() - t0, case.time.duration
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "run.md"))
     ap.add_argument("--stretch", type=float, default=0.05, help="simulated seconds per repetition")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--warmup", type=float, default=0.02, help="simulated seconds before timing")
+    ap.add_argument("--full", action="store_true",
+                    help="also time one whole `bedsim run` of the case (5 simulated s, ~10 min)")
     args = ap.parse_args()
+    full = whole_run() if args.full else None
     base = measure([], args.stretch, args.repeats, args.warmup)
     deep = measure(["bed.count=3300"], args.stretch, args.repeats, args.warmup)
     ratio = base["rate"] / deep["rate"]
@@ -110,8 +130,8 @@ def main():
         f"tau* = {base['tau']:.3f}; dt = 1e-4 s",
         f"- Timing: median of {args.repeats} stretches of {args.stretch} s simulated each, after "
         f"{args.warmup} s of warm-up (compilation and the start-up transient), single thread, "
-        "shared noisy machine. The target asks for 5 simulated seconds; this report times shorter "
-        "stretches because the engine is far from the target (see below).",
+        "shared noisy machine. The target asks for 5 simulated seconds: the stretches are short "
+        "so that `make bench` stays quick; `--full` adds one whole 5 s run.",
         "",
         "| bed | grains (fixed) | simulated s / wall s | grain-steps / s | mean fraction moving |",
         "|---|---:|---:|---:|---:|",
@@ -119,6 +139,11 @@ def main():
     for name, r in (("paper size", base), ("3x deeper", deep)):
         lines.append(f"| {name} | {r['n']} ({r['fixed']}) | {r['rate']:.4f} | {r['grain_steps']:.3g} "
                      f"| {r['moving']:.3f} |")
+    if full is not None:
+        wall, sim_s = full
+        lines += ["", f"One whole `bedsim run` of the case ({sim_s:g} simulated s, frames every "
+                  f"0.01 s, from a built bed; one run, start-up included): {wall:.0f} s wall, "
+                  f"{sim_s / wall:.4f} simulated s / wall s."]
     lines += [
         "",
         f"Target: at least {target} simulated s per wall s: **{'PASS' if base['rate'] >= target else 'FAIL'}** "

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
+import os
 
-from bedsim.deposition import deposit_bed
+# Reading a run file while `bedsim run` writes it (README, "Output files")
+# needs HDF5's file locking off, and HDF5 reads this once, when it starts.
+os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from bedsim.deposition import deposit_bed  # noqa: E402
 
 
 def box_for(n, diameter, depth_grains=5.0, phi=0.58):

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
 import textwrap
 import time
 
+import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
@@ -86,18 +86,19 @@ def test_killed_run_keeps_its_flushed_frames(tmp_path):
     case = tmp_path / "long.yaml"
     case.write_text(CASE.replace("duration: 0.05", "duration: 50.0"))
     out = tmp_path / "long.nc"
+    log = open(tmp_path / "stderr.txt", "w")
     proc = subprocess.Popen([sys.executable, "-m", "bedsim", "run", str(case), "-o", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=log)
     env_frames = 0
     deadline = time.time() + 240
     try:
         while time.time() < deadline:
             time.sleep(1.0)
+            assert proc.poll() is None, (tmp_path / "stderr.txt").read_text()
             if out.exists():
-                try:
-                    os.environ["HDF5_USE_FILE_LOCKING"] = "FALSE"
-                    with xr.open_dataset(out) as ds:
-                        env_frames = ds.sizes["time"]
+                try:  # netCDF4 directly: no file cache between attempts
+                    with netCDF4.Dataset(out) as ds:
+                        env_frames = len(ds.dimensions["time"])
                 except Exception:  # caught mid-flush: try again
                     continue
                 if env_frames >= 7:
@@ -105,7 +106,8 @@ def test_killed_run_keeps_its_flushed_frames(tmp_path):
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
-    assert env_frames >= 7
+        log.close()
+    assert env_frames >= 7, f"{env_frames} frames readable after 240 s"
     with xr.open_dataset(out) as ds:
         n = ds.sizes["time"]
         assert n >= env_frames and n % 3 == 0  # whole flushes of 3 frames (frame 0 in the first)
