@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,12 +37,13 @@ import yaml
 from .errors import InputError
 
 SUMMARY_FILE = "summary.csv"
+PROVENANCE_FILE = "analysis.yaml"
 
 #: Columns of ``summary.csv``, in order; the suffix is the unit (``_s`` s,
 #: ``_m`` m, ``_m_s`` m/s, ``_m2_s`` m2/s); no suffix: dimensionless or text.
 COLUMNS = (
     "name",                  # case name (the file's ``name`` attribute)
-    "file",                  # path of the run file, as given
+    "file",                  # path of the run file (relative to the working folder when below it)
     "forcing_kind",          # forcing.kind of the stored case
     "amplitude",             # forcing.amplitude (fraction of the mean) for sinusoids, else NaN
     "u_mean_m_s",            # mean of u_forcing over the frames [m/s]
@@ -434,7 +436,7 @@ def run_row(run: RunData) -> dict:
     u = _finite(run.u_forcing)
     return {
         "name": run.name,
-        "file": run.file,
+        "file": shown_path(run.file),
         "forcing_kind": kind,
         "amplitude": amplitude,
         "u_mean_m_s": finite_mean(u),
@@ -674,4 +676,39 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     else:
         notes.append("fig11, fig12 not written: no tilt file given")
     csv_path = write_summary(rows, out / SUMMARY_FILE)
+    write_provenance(out / PROVENANCE_FILE, runs, tilts,
+                     {"tau_c": tau_c, "bin_width": bin_width}, [csv_path, *written])
     return Summary(rows, csv=csv_path, figures=written, notes=notes)
+
+
+def shown_path(path) -> str:
+    """``path`` relative to the working folder when it lies below it (so a
+    committed table does not carry one machine's folders), else as given."""
+    p = os.path.abspath(path)
+    rel = os.path.relpath(p)
+    return rel if not rel.startswith(os.pardir) else str(path)
+
+
+def write_provenance(path, runs, tilts, options, outputs) -> Path:
+    """``analysis.yaml``: how the folder was made: the bedsim version, the
+    options, every input file with the name, seed and bedsim version it
+    records, and the files written (no wall-clock time, so that the same
+    inputs give the same record)."""
+    from . import __version__
+
+    def source(p, role):
+        with xr.open_dataset(p) as ds:
+            attrs = ds.attrs
+            return {"role": role, "file": shown_path(p), "name": str(attrs.get("name", "")),
+                    "seed": int(attrs["seed"]) if "seed" in attrs else None,
+                    "bedsim_version": str(attrs.get("bedsim_version", ""))}
+
+    record = {
+        "made_by": f"bedsim {__version__} (bedsim analyze)",
+        "options": {k: float(v) for k, v in options.items()},
+        "inputs": [source(p, "run") for p in runs] + [source(p, f"tilt_{w}") for w, p in tilts],
+        "outputs": [Path(p).name for p in outputs],
+    }
+    path = Path(path)
+    path.write_text(yaml.safe_dump(record, sort_keys=False))
+    return path

@@ -177,20 +177,33 @@ def hiding_figure(path, series, bin_width) -> Path:
 
 def pocket_figure(path, series, bin_width) -> Path:
     """fig11: pocket angle [degree] against D/D50, before and after in two
-    colours; ``series``: (label, D/D50, angle, median angle, bins)."""
-    fig, ax = _figure()
+    colours, and beside it the distribution of the angles (fraction of the
+    grains per 5 degrees); ``series``: (label, D/D50, angle, median angle,
+    bins)."""
+    fig = Figure(figsize=(9.0, 5.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax, side = fig.subplots(1, 2, sharey=True, width_ratios=(3, 1))
     colours = ("C0", "C3")
+    edges = np.arange(0.0, 95.0, 5.0)
     for i, (label, d_ratio, angle, median, bins) in enumerate(series):
         c = colours[i % 2]
-        n = int(np.count_nonzero(np.isfinite(angle)))
+        ok = np.isfinite(angle)
+        n = int(np.count_nonzero(ok))
         ax.scatter(d_ratio, angle, s=12, color=c, alpha=0.45, lw=0,
-                   label=f"{label}: surface grains (n = {n}), median {median:.1f}°")
+                   label=f"{label}: grains at the top (n = {n}), median {median:.1f}°")
         _quartile_bars(ax, bins, bin_width, c,
                        f"{label}: bin median, bars 25-75 % and bin ({bin_width:g} $D_{{50}}$)")
+        if n:
+            side.hist(angle[ok], bins=edges, weights=np.full(n, 1.0 / n), orientation="horizontal",
+                      histtype="step", color=c, lw=1.8)
+            side.axhline(median, color=c, ls="--", lw=1.0)
     ax.set_xlabel(D_RATIO)
     ax.set_ylabel("pocket angle [°]")
+    ax.set_ylim(0.0, 92.0)
+    side.set_xlabel("fraction of grains\nper 5° [-]")
+    side.set_title("distribution\n(dashed: median)", fontsize="medium")
     ax.set_title(f"Pocket angle against grain size: {names_title(s[0] for s in series)}")
-    ax.legend(fontsize="small", framealpha=0.85)
+    ax.legend(fontsize="small", framealpha=0.85, loc="upper right")
     return _save(fig, path)
 
 

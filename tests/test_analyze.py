@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -277,7 +278,7 @@ def test_analyze_hand_made_files_writes_every_figure_and_known_numbers(hand_runs
         for key, value in want.items():
             _assert_close(row[key], value, key)
             _assert_close(csv_row[key], value, key)
-        assert csv_row["file"] == str(files[name])
+        assert os.path.abspath(csv_row["file"]) == str(files[name])
         # the recomputed mean agrees with the attribute the run wrote
         assert row["phi_s_mean"] == pytest.approx(values[name]["phi_attr"], rel=1e-12)
     # the flux was written lagging the forcing by 0.04 s and 0.06 s; C is constant
@@ -464,6 +465,12 @@ def test_cli_tilt_then_analyze_writes_every_figure(real_runs):
     assert {"summary.csv", "fig07_flux_case_run1.png", "fig07_flux_case_run2.png",
             "fig08_phi_tau.png", "fig10_hiding.png", "fig11_pocket_angle.png",
             "fig12_hiding_pocket.png", "fig13_amplitude.png"} <= names
+    # how the folder was made: the inputs with their seeds, the options, the outputs
+    record = yaml.safe_load((folder / "cli_out" / "analysis.yaml").read_text())
+    assert [i["role"] for i in record["inputs"]] == ["run", "run", "tilt_before", "tilt_after"]
+    assert all(i["seed"] == 0 for i in record["inputs"])
+    assert record["options"] == {"tau_c": 0.06, "bin_width": 0.5}
+    assert set(record["outputs"]) == names - {"analysis.yaml"}
     # the printed table holds the CSV's numbers
     rows = _read_csv(folder / "cli_out" / "summary.csv")
     assert len(rows) == 2 and "phi_s_mean" in proc.stdout
