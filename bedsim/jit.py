@@ -5,19 +5,54 @@ Every compiled kernel in bedsim is decorated with :func:`jit`, never with
 are ordinary jitted functions: LLVM inlines them into the loop kernels.
 
 Caching: compiled code is cached on disk (``cache=True``) so that a second
-``bedsim`` call starts quickly. Numba keys its cache on the source file's
-path and modification time, so a fresh clone never reuses an old build; CI
-additionally points ``NUMBA_CACHE_DIR`` at an empty temporary folder. Set
+``bedsim`` call starts quickly. Numba keys each cached kernel on its own
+source file only, but LLVM inlines kernels of other files into it (a change
+to ``wake.py`` alone would leave ``engine.py``'s cached loop running the old
+wake law). So the cache lives in a folder named by a digest of every bedsim
+source file (:func:`cache_folder`): any change to any of them starts a
+fresh cache. The folder is ``numba-<digest>`` under ``NUMBA_CACHE_DIR`` if
+that is set (CI points it at an empty temporary folder), else under the
+package's ``__pycache__``, else under the system's temporary folder. Set
 ``BEDSIM_JIT_CACHE=0`` to turn caching off.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import tempfile
+from pathlib import Path
 
 import numba
 
 _CACHE = os.environ.get("BEDSIM_JIT_CACHE", "1") != "0"
+
+
+def cache_folder(source: str | os.PathLike | None = None) -> str:
+    """The compiled-code cache folder for this exact bedsim source (the
+    ``*.py`` files of ``source``, by default this package)."""
+    here = Path(source or Path(__file__).resolve().parent)
+    digest = hashlib.sha256()
+    for f in sorted(here.glob("*.py")):
+        digest.update(f.name.encode())
+        digest.update(f.read_bytes())
+    name = f"numba-{digest.hexdigest()[:20]}"
+    for base in (os.environ.get("NUMBA_CACHE_DIR"), here / "__pycache__", tempfile.gettempdir()):
+        if not base:
+            continue
+        folder = Path(base) / name
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(folder, os.W_OK):
+            return str(folder)
+    return str(Path(tempfile.gettempdir()) / name)
+
+
+if _CACHE:
+    # read by numba when each kernel below is decorated, so set it first
+    numba.config.CACHE_DIR = cache_folder()
 
 
 def jit(func=None, **overrides):
