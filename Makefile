@@ -29,7 +29,10 @@ demo: env
 	mkdir -p $(OUT)
 	$(BEDSIM) build-bed configs/demo.yaml -o $(OUT)/demo_bed.nc
 	$(BEDSIM) run configs/demo.yaml --bed $(OUT)/demo_bed.nc -o $(OUT)/demo_run.nc
-	@echo "demo outputs: $(abspath $(OUT))/demo_bed.nc (the bed), $(abspath $(OUT))/demo_run.nc (0.2 s run)"
+	$(BEDSIM) tilt-test $(OUT)/demo_bed.nc -o $(OUT)/demo_tilt.nc
+	$(BEDSIM) analyze $(OUT)/demo_run.nc --tilt-before $(OUT)/demo_tilt.nc -o $(OUT)/demo_analysis
+	@echo "demo outputs: $(abspath $(OUT))/demo_bed.nc (the bed), $(abspath $(OUT))/demo_run.nc (0.2 s run),"
+	@echo "  $(abspath $(OUT))/demo_tilt.nc (pocket angles of the bed), $(abspath $(OUT))/demo_analysis/ (table and figures)"
 
 test: env
 	$(PY) -m pytest -q
