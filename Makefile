@@ -4,7 +4,8 @@
 #   make bench  write the benchmark reports under benchmarks/
 #   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
 #               still water, tilt tests before and after, analysis into
-#               docs/figures/paper_mixed (about 12 minutes on one core)
+#               docs/figures/paper_mixed, and the tilt test of a dynamically
+#               built bed (about 14 minutes on one core)
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -53,6 +54,8 @@ paper-figures: env
 	    --set forcing.mean=0 --set time.duration=2.0 --set time.output_interval=0.1
 	$(BEDSIM) tilt-test $(PAPER)/bed.nc -o $(PAPER)/tilt_before.nc
 	$(BEDSIM) tilt-test $(PAPER)/settle.nc -o $(PAPER)/tilt_after.nc
+	$(BEDSIM) build-bed configs/paper_mixed.yaml --set bed.method=dynamic -o $(PAPER)/bed_dynamic.nc
+	$(BEDSIM) tilt-test $(PAPER)/bed_dynamic.nc -o $(PAPER)/tilt_dynamic.nc
 	$(BEDSIM) analyze $(PAPER)/run.nc --tilt-before $(PAPER)/tilt_before.nc \
 	    --tilt-after $(PAPER)/tilt_after.nc -o $(FIGS)
 
