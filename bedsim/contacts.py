@@ -221,24 +221,39 @@ def is_stable(normals, k):
     return in_cone(normals, k, up)
 
 
+_TETRA = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]]) / np.sqrt(3.0)
+"""Vertices of a regular tetrahedron: their positive combinations are all of R^3."""
+
+
 @jit
 def is_locked(normals, k):
-    """State 5 test: the cone of the normals is all of R^3."""
+    """State 5 test: the cone of the normals is all of R^3.
+
+    A convex cone is all of R^3 iff it holds four directions whose positive
+    combinations are (the vertices of a regular tetrahedron): four small
+    NNLS problems. A direction that pushes into no contact (``d . n_j >= 0``
+    for all j) along an axis settles "not locked" first, without any."""
     if k < 4:
         return False
-    e = np.zeros(3)
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            free = True
+            for j in range(k):
+                if sign * normals[j, axis] < 0.0:
+                    free = False
+                    break
+            if free:
+                return False
     lam = np.empty(k)
     active = np.empty(4, dtype=np.int64)
     in_p = np.empty(k, dtype=np.bool_)
     banned = np.empty(k, dtype=np.bool_)
-    for axis in range(3):
-        for sign in (1.0, -1.0):
-            e[0] = 0.0
-            e[1] = 0.0
-            e[2] = 0.0
-            e[axis] = sign
-            if nnls_work(normals, k, e, lam, active, in_p, banned) >= CONE_TOL:
-                return False
+    e = np.empty(3)
+    for v in range(4):
+        for c in range(3):
+            e[c] = _TETRA[v, c]
+        if nnls_work(normals, k, e, lam, active, in_p, banned) >= CONE_TOL:
+            return False
     return True
 
 
