@@ -43,6 +43,7 @@ from bedsim.forcing import make_forcing  # noqa: E402
 from bedsim.jit import cycles  # noqa: E402
 from bedsim.run import frame_contacts, initial_grains, shields  # noqa: E402
 from bedsim.simulation import Simulation  # noqa: E402
+from report import write_report  # noqa: E402  (scripts/report.py)
 
 
 def measure(sets, stretch, repeats, warmup):
@@ -171,10 +172,7 @@ def main():
         a = base["counts"][key] / max(1, base["counts"]["moving_grain_steps"])
         b = deep["counts"][key] / max(1, deep["counts"]["moving_grain_steps"])
         lines.append(f"| {key} | {a:.3g} | {b:.3g} |")
-    text = "\n".join(lines) + "\n"
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(text)
-    print(text)
+    write_report(args.out, lines)
 
 
 if __name__ == "__main__":

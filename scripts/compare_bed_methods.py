@@ -24,6 +24,7 @@ import numpy as np  # noqa: E402
 from bedsim.bed import build_bed  # noqa: E402
 from bedsim.case import case_from_text  # noqa: E402
 from bedsim.packing import bulk_slab, slab_packing_fraction  # noqa: E402
+from report import write_report  # noqa: E402  (scripts/report.py)
 
 CASES = {
     "uniform 5 mm": "grains: {distribution: uniform, diameter: 0.005}\n",
@@ -83,10 +84,7 @@ def main():
               "paper's procedure (each drop integrated in still water, impacts damped, a grain "
               "that reaches the floor rests there). Compare the rows above: where the two agree "
               "within the scatter of one bed, nothing is lost by the faster method."]
-    text = "\n".join(lines) + "\n"
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(text)
-    print(text)
+    write_report(args.out, lines)
 
 
 if __name__ == "__main__":
