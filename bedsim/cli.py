@@ -187,17 +187,13 @@ def tilt_cmd(input_file, output, frame, method, step_deg, sets, quiet):
         out = _output_path(output)
         from .tilt import tilt_test
 
-        angle = tilt_test(opts.input, out, opts)
+        summary = tilt_test(opts.input, out, opts)
     except InputError as err:
         _fail(err)
     if not quiet:
-        import numpy as np
-
-        ok = np.isfinite(angle)
-        click.echo(f"{out}: {int(ok.sum())} surface grains, pocket angle median "
-                   f"{np.median(angle[ok]) if ok.any() else float('nan'):.2f} deg, "
-                   f"mean {np.mean(angle[ok]) if ok.any() else float('nan'):.2f} deg "
-                   f"({opts.method})", err=True)
+        click.echo(f"{out}: {summary['pocket_angle_count']} grains at the top, pocket angle "
+                   f"median {summary['pocket_angle_median']:.2f} deg, "
+                   f"mean {summary['pocket_angle_mean']:.2f} deg ({opts.method})", err=True)
 
 
 @main.command("analyze")

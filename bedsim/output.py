@@ -213,18 +213,24 @@ class RunWriter:
         self._flux.clear()
 
 
+def angle_summary(angle):
+    """``pocket_angle_median``, ``pocket_angle_mean`` [degree] and
+    ``pocket_angle_count`` over the finite angles (NaN where none)."""
+    ok = np.isfinite(angle)
+    return {"pocket_angle_median": float(np.median(angle[ok])) if ok.any() else float("nan"),
+            "pocket_angle_mean": float(np.mean(angle[ok])) if ok.any() else float("nan"),
+            "pocket_angle_count": int(ok.sum())}
+
+
 def write_tilt(path, *, angle, carriers, surface, diameter, fixed, pos, attrs):
     """Write a tilt file (CONTRACT.md): ``pocket_angle`` [degree] per
     particle (NaN off the surface, for fixed grains and for grains that
     cannot rest untilted), ``carriers``, ``surface``, ``diameter``,
     ``fixed`` and the tilted frame's positions; the attributes of ``attrs``
-    plus ``pocket_angle_median`` and ``pocket_angle_mean`` [degree].
+    plus those of :func:`angle_summary`.
     Written to a temporary file and renamed into place."""
-    ok = np.isfinite(angle)
     attrs = dict(attrs)
-    attrs["pocket_angle_median"] = float(np.median(angle[ok])) if ok.any() else float("nan")
-    attrs["pocket_angle_mean"] = float(np.mean(angle[ok])) if ok.any() else float("nan")
-    attrs["pocket_angle_count"] = int(ok.sum())
+    attrs.update(angle_summary(angle))
     with _atomic(path) as ds:
         ds.createDimension("particle", len(angle))
         for key, value in attrs.items():

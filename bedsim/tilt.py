@@ -295,10 +295,10 @@ def tilt_test(in_path, out_path, opts):
     """``bedsim tilt-test``: pocket angles of the grains at the surface of
     frame ``opts.frame`` of a bed or run file, written as a tilt file.
     ``opts`` is the validated ``tilt`` section (:mod:`bedsim.case`).
-    Returns the angles [deg]."""
+    Returns :func:`bedsim.output.angle_summary` of the angles written."""
     from .forcing import make_forcing
     from .grains import median_by_number, median_by_volume
-    from .output import provenance_attrs, write_tilt
+    from .output import angle_summary, provenance_attrs, write_tilt
     from .run import fix_floor, grains_from_file
     from .simulation import Simulation
 
@@ -325,4 +325,4 @@ def tilt_test(in_path, out_path, opts):
     write_tilt(out_path, angle=angle, carriers=carriers, surface=surface,
                diameter=grains.diameter, fixed=sim.fixed.astype(np.int8), pos=sim.pos,
                attrs=attrs)
-    return angle
+    return angle_summary(angle)
