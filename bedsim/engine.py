@@ -17,8 +17,9 @@ grain's verdict depends only on its contacts, its wake makers and the local
 velocity ``u(x, t)``. While none of those grains moves, the verdict is an
 interval ``u_lo <= u <= u_hi`` computed once (:func:`rest_thresholds`);
 locked grains need nothing. Grains that move or stop invalidate the cached
-verdicts of the grains they touch and of those whose wake they enter
-(:func:`invalidate_around`, :func:`invalidate_wake`). ``engine.direct: true``
+verdicts of the grains they touch, before or after the move, and of those
+whose wake they enter (:func:`invalidate_around`, :func:`invalidate_wake`);
+a grain that only comes near cannot change a verdict. ``engine.direct: true``
 re-evaluates every resting grain at every step instead.
 
 Arrays (N grains; all caller-owned):
@@ -514,18 +515,33 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     return holds, k
 
 
+TOUCH_TOL_SCALE = 10.0
+"""A grain within this many ``collisions.tolerance`` of a resting grain may
+be among its contacts (``_try_rest`` accepts contacts that far)."""
+
+
 @jit
 def invalidate_around(x, r, pos, radius, state, head, nxt, dims, sizes, prm, slack, valid, cand):
-    """Drop the cached verdicts of resting grains that may touch a grain of
-    radius ``r`` at ``x``."""
+    """Drop the cached verdicts of resting grains that a grain of radius
+    ``r`` at ``x`` touches (gap below ``TOUCH_TOL_SCALE`` tolerances).
+
+    A resting grain's verdict depends on its contact set only. A grain that
+    moves changes that set just where it touched the resting grain before
+    the move or touches it after, so the callers pass both places (the
+    start of the step, and where the grain ends up). A superset of contacts
+    only widens the cone of contact normals, so a grain that comes closer
+    without touching changes nothing."""
     reach = r + prm.r_max + prm.tol + slack
     m = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, head, nxt, dims, sizes, cand)
     if m < 0:
         m = 0
         for j in range(valid.shape[0]):
             valid[j] = STALE
+    touch = TOUCH_TOL_SCALE * prm.tol
     for p in range(m):
-        valid[cand[p]] = STALE
+        j = cand[p]
+        if valid[j] != STALE and _gap(x, r, j, pos, radius, prm) < touch:
+            valid[j] = STALE
 
 
 @jit
@@ -810,6 +826,20 @@ def _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, rat
 
 
 @jit
+def _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios, head,
+                   nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats):
+    """A jammed grain stays where the step began, stopped: at rest there if
+    its contacts hold it, else moving at zero speed (a contact of its
+    resting neighbours from now on, so their verdicts are dropped)."""
+    for q in range(3):
+        vel[i, q] = 0.0
+    if not _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios, head,
+                     nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats):
+        invalidate_around(pos[i], radius[i], pos, radius, state, head, nxt, dims, sizes, prm,
+                          slack, valid, scr[0])
+
+
+@jit
 def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, ratios, head, nxt,
             dims, sizes, useries, zeta, area, prm, slack, scr, crossing, stats):
     """Advance moving grain ``i`` from ``t`` over one step, handling every
@@ -841,6 +871,10 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
     last_zero = NONE
     forced = NONE
     stats[STAT_MOVING_STEPS] += 1
+    if vstart < prm.rest_speed:
+        # a slow grain is a contact of its resting neighbours where it starts
+        invalidate_around(x0, r, pos, radius, state, head, nxt, dims, sizes, prm, slack, valid,
+                          cand)
     g = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
     capped = True
     for _ev in range(MAX_EVENTS):
@@ -884,11 +918,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 if must >= 0:
                     # the blocking contact cannot carry it either: a jam
                     stats[STAT_JAMS] += 1
-                    for q in range(3):
-                        vel[i, q] = 0.0
-                    _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers,
-                              ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr,
-                              stats)
+                    _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
+                                   head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
                     return
             for s in range(n):
                 sups[s] = idx[best[s]]
@@ -926,10 +957,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 # grain: even as a support): no motion is left (a jam). As at
                 # the event cap, the grain stays where the step began, stopped.
                 stats[STAT_JAMS] += 1
-                for q in range(3):
-                    vel[i, q] = 0.0
-                _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
-                          head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
+                _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
+                               head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
                 return
             if s_col == 0.0 and j_col == last_zero and vstart < prm.rest_speed:
                 forced = j_col  # a slow grain: the next supports must hold it
@@ -1046,10 +1075,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
         # its supports are chosen afresh next step. Where it began it
         # overlapped nothing, and every grain that moved since checked it.
         stats[STAT_EVENT_CAP] += 1
-        for q in range(3):
-            vel[i, q] = 0.0
-        _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios, head, nxt,
-                  dims, sizes, useries, zeta, area, prm, slack, scr, stats)
+        _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
+                       head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
         return
     for q in range(3):
         pos[i, q] = x0[q]
@@ -1063,7 +1090,7 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                                            valid, makers, ratios, head, nxt, dims, sizes, useries,
                                            zeta, area, prm, slack, scr, stats):
         return
-    if vmag < prm.rest_speed or vstart < prm.rest_speed:
+    if vmag < prm.rest_speed:
         # slow grains can carry resting neighbours (resting_contacts)
         invalidate_around(pos[i], r, pos, radius, state, head, nxt, dims, sizes, prm, slack,
                           valid, cand)

@@ -95,3 +95,22 @@ def test_terminal_settling_follows_the_drag_curve():
     sim.advance(8000)
     w = terminal_velocity(d, 2650.0, 1000.0, 1e-3, 9.81)
     assert -sim.vel[0, 2] == pytest.approx(w, rel=1e-4)
+
+
+def test_a_moving_grain_drops_only_the_verdicts_of_grains_it_touches():
+    # A verdict depends on the contact set only: a grain that passes close by
+    # (1 mm gap) leaves it cached, one that touches drops it.
+    from bedsim import engine
+
+    sim = sim_from_yaml("domain: {length: 0.05, width: 0.05}\n"
+                        "time: {dt: 1.0e-4, duration: 0.01}\n" + particles({"x": 0.010, "y": 0.02, "z": 0.0025, "diameter": 0.005},
+                        {"x": 0.030, "y": 0.02, "z": 0.0025, "diameter": 0.005}))
+    g = sim.filled_grid()
+    cand = np.empty(64, dtype=np.int64)
+    for x, expect in ((0.0161, engine.CACHED), (0.0150, engine.STALE)):
+        sim.valid[:] = engine.CACHED
+        mover = np.array([x, 0.02, 0.0025])
+        engine.invalidate_around(mover, 0.0025, sim.pos, sim.radius, sim.state, g.head, g.nxt,
+                                 g.dims, g.sizes, sim.prm, 0.0, sim.valid, cand)
+        assert sim.valid[0] == expect
+        assert sim.valid[1] == engine.CACHED  # 14 mm away either way
