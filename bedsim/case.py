@@ -276,6 +276,9 @@ SCHEMA: tuple[Key, ...] = (
         "Wake offset: 1.5 = Eq. 1, 1.0 = Eq. 2, 0 = Eq. 3 as printed.", ge=0),
     Key("wake.search_d50", "float", 10.0, "-", "Upstream search distance in d50.", gt=0),
     Key("wake.slices", "int", 10, "-", "Slices per grain in the wake computation.", ge=1),
+    Key("wake.buried", "choice", "sheltered", "-",
+        "Slices below a resting grain: `sheltered` (no flow inside the bed) or `exposed` "
+        "(the wake law at every depth).", choices=("sheltered", "exposed")),
     Key("rolling.two_supports", "choice", "paper", "-",
         "Rolling on two supports: `paper` (7/5) or `no-slip` (exact rolling on both).",
         choices=("paper", "no-slip")),

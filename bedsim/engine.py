@@ -49,7 +49,7 @@ from .jit import cycles, jit
 from .motion import (constrained_accel, project_onto_supports, remove_normal_velocity,
                      support_normal, tangential_mass)
 from .neighbours import fill, gather, gather_box
-from .wake import drag_force, slice_ratio, slice_wake, wake_candidates
+from .wake import buried_code, drag_force, is_buried, slice_ratio, slice_wake, wake_candidates
 
 NONE = -2
 """Empty support slot."""
@@ -481,8 +481,9 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     state[i] = 4
     moving_maker = False
     if prm.drag_on and prm.wake_on:
-        nwc = wake_candidates(i, x, r, slack, pos, radius, head, nxt, dims, sizes, prm.wake_search,
-                              prm.r_max, cand, wc)
+        nwc = wake_candidates(i, x, r, slack, pos, radius, state, fixed, head, nxt, dims, sizes,
+                              prm.wake_search,
+                              prm.r_max, prm.bury, cand, wc)
         if nwc < 0:
             return True, -1
         slice_wake(x, r, wc, nwc, pos, radius, zeta, prm.length, prm.width, prm.wake_search,
@@ -545,6 +546,50 @@ def invalidate_around(x, r, pos, radius, state, head, nxt, dims, sizes, prm, sla
 
 
 @jit
+def _covers(i, j, zeta_s, pos, radius, prm):
+    """Does grain ``i`` lie above the face point of slice ``zeta_s`` of grain
+    ``j`` (the vertical line up from it meets ``i``)?"""
+    rj = radius[j]
+    xface = pos[j, 0] - rj * math.sqrt(max(0.0, 1.0 - zeta_s * zeta_s))
+    dx = min_image(xface - pos[i, 0], prm.length)
+    dy = min_image(pos[j, 1] - pos[i, 1], prm.width)
+    h2 = dx * dx + dy * dy
+    ri2 = radius[i] * radius[i]
+    return h2 < ri2 and pos[i, 2] + math.sqrt(ri2 - h2) > pos[j, 2] + rj * zeta_s
+
+
+@jit
+def invalidate_below(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
+                     makers, cand):
+    """Grain ``i`` started or stopped moving, so it stopped or started
+    burying slices below it (``wake.buried: sheltered``): drop the cached
+    verdicts of the resting grains with a slice it buried or now buries."""
+    if not (prm.drag_on and prm.wake_on and prm.bury):
+        return
+    x = pos[i]
+    r = radius[i]
+    # a buried slice's face point lies within r of x (in x and y), and the
+    # face of grain j lies between x_j - r_j and x_j
+    m = gather_box(x[0] - r - slack, x[0] + r + prm.r_max + slack, x[1] - r - slack,
+                   x[1] + r + slack, 0.0, x[2] + r + prm.r_max + slack,
+                   head, nxt, dims, sizes, cand)
+    if m < 0:
+        for j in range(valid.shape[0]):
+            valid[j] = STALE
+        return
+    code = buried_code(i)
+    for p in range(m):
+        j = cand[p]
+        if j == i or valid[j] == STALE or state[j] < 4:
+            continue
+        for s in range(zeta.shape[0]):
+            if makers[j, s] == code or (not is_buried(makers[j, s])
+                                        and _covers(i, j, zeta[s], pos, radius, prm)):
+                valid[j] = STALE
+                break
+
+
+@jit
 def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
                     makers, ratios, cand):
     """Drop the cached verdicts of resting grains downstream whose wake grain
@@ -566,10 +611,13 @@ def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, sl
         j = cand[p]
         if j == i or valid[j] == STALE or state[j] != 4:
             continue
+        if _holds(makers[j], zeta.shape[0], i):
+            valid[j] = STALE
+            continue
+        dy = min_image(pos[i, 1] - pos[j, 1], prm.width)
+        if dy * dy >= r * r:
+            continue  # i's cross-section misses j's line of slices (slice_ratio: inf)
         for s in range(zeta.shape[0]):
-            if makers[j, s] == i:
-                valid[j] = STALE
-                break
             q, _l, _h = slice_ratio(pos[j], radius[j], zeta[s], i, pos, radius, prm.length,
                                     prm.width, prm.wake_search)
             if q < ratios[j, s]:
@@ -775,9 +823,11 @@ def _set_supports(i, sup, state, idx, best, n):
 def _neighbours_changed(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
                         makers, ratios, cand):
     """Grain ``i`` started or stopped moving: drop the cached verdicts of the
-    grains it touches and of those whose wake it makes."""
+    grains it touches, of those whose wake it makes and of those it buries."""
     invalidate_around(pos[i], radius[i], pos, radius, state, head, nxt, dims, sizes, prm, slack,
                       valid, cand)
+    invalidate_below(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
+                     makers, cand)
     invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
                     makers, ratios, cand)
 
@@ -812,8 +862,9 @@ def _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, rat
         return False
     nwc = 0
     if prm.drag_on and prm.wake_on:
-        nwc = max(0, wake_candidates(i, pos[i], r, slack, pos, radius, head, nxt, dims, sizes,
-                                     prm.wake_search, prm.r_max, cand, wc))
+        nwc = max(0, wake_candidates(i, pos[i], r, slack, pos, radius, state, fixed, head, nxt,
+                                     dims, sizes,
+                                     prm.wake_search, prm.r_max, prm.bury, cand, wc))
     force = np.empty(3)
     lam = np.empty(MAXC)
     grain_force(i, pos[i], np.zeros(3), t, wc, nwc, pos, vel, radius, vol, useries, zeta, area,
@@ -883,8 +934,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
         nwc = 0
         c0 = cycles()
         if prm.drag_on and prm.wake_on:
-            nwc = wake_candidates(i, x0, r, margin, pos, radius, head, nxt, dims, sizes, prm.wake_search,
-                                  prm.r_max, cand, wc)
+            nwc = wake_candidates(i, x0, r, margin, pos, radius, state, fixed, head, nxt, dims,
+                                  sizes, prm.wake_search,
+                                  prm.r_max, prm.bury, cand, wc)
             if nwc < 0:
                 nwc = 0
         c1 = cycles()
@@ -1251,8 +1303,9 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
         kt = max(kt, 0)
         nwc = 0
         if prm.drag_on and prm.wake_on:
-            nwc = max(0, wake_candidates(i, pos[i], radius[i], slack, pos, radius, head, nxt, dims, sizes,
-                                         prm.wake_search, prm.r_max, cand, wc))
+            nwc = max(0, wake_candidates(i, pos[i], radius[i], slack, pos, radius, state, fixed,
+                                         head, nxt, dims, sizes,
+                                         prm.wake_search, prm.r_max, prm.bury, cand, wc))
         grain_force(i, pos[i], vel[i], t, wc, nwc, pos, vel, radius, vol, useries, zeta, area, prm,
                     fac, mk, rt, force)
         nsel, _amb = select_supports(i, force, vel[i], nrm, dinv, kt, vol, prm, best)
@@ -1261,8 +1314,8 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
 
 
 @jit
-def sample_hiding(t, pos, vel, radius, vol, head, nxt, dims, sizes, useries, zeta, area, prm,
-                  ur2_sum, u02_sum):
+def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes, useries, zeta,
+                  area, prm, ur2_sum, u02_sum):
     """Add each grain's ``U_r^2`` (Eq. 4 over its slices, wake included) and
     ``U_0^2 = u(x, t)^2`` to the running sums."""
     n = pos.shape[0]
@@ -1274,8 +1327,9 @@ def sample_hiding(t, pos, vel, radius, vol, head, nxt, dims, sizes, useries, zet
     for i in range(n):
         nwc = 0
         if prm.wake_on:
-            nwc = max(0, wake_candidates(i, pos[i], radius[i], 0.0, pos, radius, head, nxt, dims, sizes,
-                                         prm.wake_search, prm.r_max, cand, wc))
+            nwc = max(0, wake_candidates(i, pos[i], radius[i], 0.0, pos, radius, state, fixed,
+                                         head, nxt, dims, sizes,
+                                         prm.wake_search, prm.r_max, prm.bury, cand, wc))
         u = local_velocity(pos[i], t, useries, prm)
         wake_factors(pos[i], radius[i], wc, nwc, pos, radius, zeta, prm, fac, mk, rt)
         ur2 = drag_force(u, vel[i], radius[i], fac, mk, vel, area, prm.rho_f, prm.mu, prm.u_bar,

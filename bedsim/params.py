@@ -28,6 +28,7 @@ Params = namedtuple("Params", [
     "cd_const",     # C_D of the constant curve
     "wake_offset",  # offset in erf((l_d - offset h_p) / (5 h_p)) (Eqs. 1-3)
     "wake_search",  # upstream search distance [m] = wake.search_d50 * D50
+    "bury",         # 1: slices below a resting or fixed grain feel no flow (wake.buried)
     "noslip",       # 1: exact rolling on two supports, 0: the paper's 7/5
     "restitution",  # e
     "st_crit",      # critical collision Stokes number
@@ -65,6 +66,7 @@ def make_params(case, *, d50, r_max, forcing):
         cd_const=float(case.drag.cd or 0.45),
         wake_offset=case.wake.offset,
         wake_search=case.wake.search_d50 * d50,
+        bury=int(case.wake.buried == "sheltered"),
         noslip=int(case.rolling.two_supports == "no-slip"),
         restitution=case.collisions.restitution,
         st_crit=case.collisions.critical_stokes,

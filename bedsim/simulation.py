@@ -149,9 +149,9 @@ class Simulation:
         """Add ``U_r^2`` and ``U_0^2`` of every grain at the current time to
         the per-grain sums (the paper's hiding measure, Fig. 10)."""
         g = self.grid
-        engine.sample_hiding(self.time, self.pos, self.vel, self.radius, self.vol, g.head, g.nxt,
-                             g.dims, g.sizes, self.forcing.u, self.zeta, self.area, self.prm,
-                             self.ur2_sum, self.u02_sum)
+        engine.sample_hiding(self.time, self.pos, self.vel, self.radius, self.vol, self.state,
+                             self.fixed, g.head, g.nxt, g.dims, g.sizes, self.forcing.u,
+                             self.zeta, self.area, self.prm, self.ur2_sum, self.u02_sum)
         self.hiding_samples += 1
 
     def hiding_ratio(self):

@@ -21,6 +21,17 @@ with ``u = u(x, t)`` the local forcing velocity, ``u' = u - u_bar`` and
 
 with ``|w| = (sum_k |w_k|^2 A_k / pi)^(1/2)`` the area-weighted relative
 speed (Eq. 4 applied to the slice speeds): one C_D per grain.
+
+Buried slices (``wake.buried: sheltered``, the default): the wake law
+describes the flow over the bed, downstream of protruding grains; followed
+into the bed it finds lines through the pores that meet only the tops of
+grains, and brings flow down to the floor. A slice whose face point lies
+below a resting or fixed grain (the vertical line up from it meets one) is
+inside the bed and sees ``U_xr,k = 0``: only its own motion makes drag.
+``exposed`` applies the wake law at every depth, as the printed model does.
+
+Per slice, the maker code is the wake maker's index, ``UNSHADED`` (-1), or
+``buried_code(j)`` (``<= -3``) for a slice buried below grain ``j``.
 """
 
 from __future__ import annotations
@@ -35,14 +46,39 @@ from .jit import jit
 from .neighbours import gather_box
 
 
+UNSHADED = -1
+"""Maker code of a slice that no grain shades: it sees the forcing velocity."""
+
+_BURIED0 = -3
+
+
 @jit
-def wake_candidates(i, x, r, margin, pos, radius, head, nxt, dims, sizes, search, r_max, cand,
-                    out):
-    """Grains that can shade grain ``i`` (centre ``x``): upstream within
-    ``search + r`` [m], whose cross-section can reach the grain's line of
-    slices (``|dy| < r_j``, ``|dz| < r + r_j``), plus ``margin`` [m] for the
-    motion of either during the step. Writes indices to ``out``; returns
-    their number, or -1 on overflow of ``cand``/``out``."""
+def buried_code(j):
+    """Maker code of a slice buried below grain ``j``."""
+    return _BURIED0 - j
+
+
+@jit
+def is_buried(code):
+    return code <= _BURIED0
+
+
+@jit
+def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes, search,
+                    r_max, bury, cand, out):
+    """Grains that can shade grain ``i`` (centre ``x``), plus ``margin`` [m]
+    for the motion of either during the step:
+
+    - wake makers: upstream within ``search + r`` [m], whose cross-section
+      can reach the grain's line of slices (``|dy| < r_j``,
+      ``|dz| < r + r_j``); written to ``out[:n]``, ``n`` returned;
+    - with ``bury``, resting or fixed grains that can lie above a slice's
+      face point; their number in ``out[-1]``, the grains in
+      ``out[-2], out[-3], ...`` (read by :func:`slice_wake`).
+
+    Returns -1 on overflow of ``cand``/``out`` (then no burying grains)."""
+    last = out.shape[0] - 1
+    out[last] = 0
     m = gather_box(x[0] - r - search - margin, x[0] + margin,
                    x[1] - r_max - margin, x[1] + r_max + margin,
                    x[2] - r - r_max - margin, x[2] + r + r_max + margin,
@@ -58,10 +94,37 @@ def wake_candidates(i, x, r, margin, pos, radius, head, nxt, dims, sizes, search
         dy = min_image(pos[j, 1] - x[1], width)
         if abs(dy) >= radius[j] + margin or abs(pos[j, 2] - x[2]) >= r + radius[j] + margin:
             continue
-        if n >= out.shape[0]:
+        if n >= last:
             return -1
         out[n] = j
         n += 1
+    if not bury:
+        return n
+    # a burying grain's disc reaches a face point (x - r <= x_face <= x) and
+    # its top rises above the lowest slice
+    m = gather_box(x[0] - r - r_max - margin, x[0] + r_max + margin,
+                   x[1] - r_max - margin, x[1] + r_max + margin,
+                   x[2] - r - r_max - margin, dims[2] * sizes[2],
+                   head, nxt, dims, sizes, cand)
+    if m < 0:
+        return -1
+    length = sizes[3]
+    nb = 0
+    for p in range(m):
+        j = cand[p]
+        if j == i or (state[j] < 4 and not fixed[j]):
+            continue
+        rj = radius[j] + margin
+        dy = min_image(pos[j, 1] - x[1], width)
+        dx = min_image(pos[j, 0] - x[0], length)
+        if abs(dy) >= rj or dx <= -r - rj or dx >= rj or pos[j, 2] + rj <= x[2] - r:
+            continue
+        if n + nb + 1 >= last:
+            out[last] = 0
+            return -1
+        out[last - 1 - nb] = j
+        nb += 1
+    out[last] = nb
     return n
 
 
@@ -90,8 +153,10 @@ def slice_ratio(x, r, zeta, j, pos, radius, length, width, search):
 @jit
 def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
                fac, maker, ratio):
-    """Wake factor ``fac[k]`` (``f_k``), maker index ``maker[k]`` (-1: unshaded)
-    and best ratio ``ratio[k]`` (``l_d / h_p``, inf if unshaded) per slice.
+    """Wake factor ``fac[k]`` (``f_k``), maker code ``maker[k]`` (see the module
+    docstring) and best ratio ``ratio[k]`` (``l_d / h_p``, inf if unshaded,
+    -inf if buried) per slice, from the candidates of :func:`wake_candidates`
+    (``cand[:nc]`` and the burying grains at the tail of ``cand``).
 
     The same numbers as :func:`slice_ratio` for every slice and candidate
     (ties go to the earlier candidate), with the candidate's cross-section
@@ -135,13 +200,29 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
         else:
             f = math.erf((bl[k] - offset * bh[k]) / (5.0 * bh[k]))
             fac[k] = min(1.0, max(0.0, f))
+    last = cand.shape[0] - 1
+    for q in range(cand[last]):
+        j = cand[last - 1 - q]
+        dy = min_image(pos[j, 1] - x[1], width)
+        rj2 = radius[j] * radius[j]
+        for k in range(ns):
+            if is_buried(maker[k]):
+                continue
+            dx = min_image(xface[k] - pos[j, 0], length)
+            h2 = dx * dx + dy * dy
+            if h2 < rj2 and pos[j, 2] + math.sqrt(rj2 - h2) > x[2] + r * zeta[k]:
+                maker[k] = buried_code(j)
+                fac[k] = 0.0
+                ratio[k] = -np.inf  # no wake maker can change it
 
 
 @jit
 def _slice_velocity(u, u_bar, fac_k, maker_k, vel, wake_on):
-    """U_xr of one slice [m/s] (Eq. 3)."""
-    if not wake_on or maker_k < 0:
+    """U_xr of one slice [m/s] (Eq. 3; 0 when buried)."""
+    if not wake_on or maker_k == UNSHADED:
         return u
+    if is_buried(maker_k):
+        return 0.0
     m = 1.0
     if u > 0.0:
         m = min(1.0, max(0.0, 1.0 - vel[maker_k, 0] / u))

@@ -55,6 +55,8 @@ def measure(sets, stretch, repeats, warmup):
     steps = int(round(stretch / sim.dt))
     every = max(1, int(round(case.time.output_interval / sim.dt)))
     sim.advance(int(round(warmup / sim.dt)))
+    sim.sample_hiding()  # compiles the per-frame kernels outside the timed stretches
+    frame_contacts(sim)
     rates, moving = [], []
     stats0 = sim.stats_dict()
     phases0 = sim.phase_cycles()
