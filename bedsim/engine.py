@@ -76,10 +76,11 @@ zeroed (``STAT_EVENT_CAP`` counts these)."""
 # counters. They are for the benchmark report only (bedsim.jit.cycles) and
 # never reach an output file, which must not depend on the machine.
 (PHASE_GRID, PHASE_REST, PHASE_MOVING, PHASE_WAKE, PHASE_SUPPORTS, PHASE_INTEGRATE,
- PHASE_COLLIDE, N_COUNTERS) = range(N_STATS, N_STATS + 8)
+ PHASE_COLLIDE, PHASE_SETTLE, N_COUNTERS) = range(N_STATS, N_STATS + 9)
 PHASE_NAMES = ("cell list and slack", "resting grains (verdicts, thresholds, starts)",
                "moving grains (all of advance)", "  wake search", "  support selection",
-               "  integration (RK4, projection, contact loss)", "  collision search")
+               "  integration (RK4, projection, contact loss)", "  collision search",
+               "  coming to rest and cache invalidation at the step's ends")
 
 STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_impacts",
               "refused_steps", "contact_losses", "ambiguous_contact_sets", "event_cap_hits",
@@ -922,23 +923,36 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
     last_zero = NONE
     forced = NONE
     stats[STAT_MOVING_STEPS] += 1
+    c0 = cycles()
     if vstart < prm.rest_speed:
         # a slow grain is a contact of its resting neighbours where it starts
         invalidate_around(x0, r, pos, radius, state, head, nxt, dims, sizes, prm, slack, valid,
                           cand)
+    stats[PHASE_SETTLE] += cycles() - c0
     g = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
     capped = True
+    nwc = 0
+    wc_x = np.empty(3)
+    wc_margin = -1.0  # no candidate list yet
     for _ev in range(MAX_EVENTS):
         vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
         margin = vmag * h + 10.0 * g * h * h + slack
-        nwc = 0
         c0 = cycles()
         if prm.drag_on and prm.wake_on:
-            nwc = wake_candidates(i, x0, r, margin, pos, radius, state, fixed, head, nxt, dims,
-                                  sizes, prm.wake_search,
-                                  prm.r_max, prm.bury, cand, wc)
-            if nwc < 0:
-                nwc = 0
+            # the list of an earlier leg of this step serves while its box,
+            # around where it was made, holds this leg's (other grains keep
+            # their places and states while this one moves)
+            moved = math.sqrt((x0[0] - wc_x[0]) ** 2 + (x0[1] - wc_x[1]) ** 2
+                              + (x0[2] - wc_x[2]) ** 2) if wc_margin >= 0.0 else 0.0
+            if wc_margin < 0.0 or moved + margin > wc_margin:
+                nwc = wake_candidates(i, x0, r, margin, pos, radius, state, fixed, head, nxt,
+                                      dims, sizes, prm.wake_search, prm.r_max, prm.bury, cand, wc)
+                wc_margin = margin
+                for q in range(3):
+                    wc_x[q] = x0[q]
+                if nwc < 0:
+                    nwc = 0
+                    wc_margin = -1.0
         c1 = cycles()
         stats[PHASE_WAKE] += c1 - c0
         if need_select:
@@ -1130,6 +1144,22 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
         _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
                        head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
         return
+    c0 = cycles()
+    _finish_step(i, t, x_start, x0, v0, sups, k, pos, vel, radius, vol, state, fixed, sup,
+                 xu, valid, makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm,
+                 slack, scr, crossing, stats)
+    stats[PHASE_SETTLE] += cycles() - c0
+
+
+@jit
+def _finish_step(i, t, x_start, x0, v0, sups, k, pos, vel, radius, vol, state, fixed, sup,
+                 xu, valid, makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm,
+                 slack, scr, crossing, stats):
+    """Moving grain ``i`` ends its step at (x0, v0) on supports ``sups``:
+    written back, wrapped into the box, at rest if slow and held, and the
+    cached verdicts around it dropped."""
+    cand = scr[0]
+    r = radius[i]
     for q in range(3):
         pos[i, q] = x0[q]
         vel[i, q] = v0[q]
