@@ -49,7 +49,8 @@ from .jit import cycles, jit
 from .motion import (constrained_accel, project_onto_supports, remove_normal_velocity,
                      support_normal, tangential_mass)
 from .neighbours import fill, gather, gather_box
-from .wake import buried_code, drag_force, is_buried, slice_ratio, slice_wake, wake_candidates
+from .wake import (buried_code, drag_force, fully_buried, is_buried, lies_above, slice_ratio,
+                   slice_wake, wake_candidates)
 
 NONE = -2
 """Empty support slot."""
@@ -549,14 +550,11 @@ def invalidate_around(x, r, pos, radius, state, head, nxt, dims, sizes, prm, sla
 @jit
 def _covers(i, j, zeta_s, pos, radius, prm):
     """Does grain ``i`` lie above the face point of slice ``zeta_s`` of grain
-    ``j`` (the vertical line up from it meets ``i``)?"""
+    ``j`` (the point of :func:`bedsim.wake.slice_wake`)?"""
     rj = radius[j]
     xface = pos[j, 0] - rj * math.sqrt(max(0.0, 1.0 - zeta_s * zeta_s))
-    dx = min_image(xface - pos[i, 0], prm.length)
-    dy = min_image(pos[j, 1] - pos[i, 1], prm.width)
-    h2 = dx * dx + dy * dy
-    ri2 = radius[i] * radius[i]
-    return h2 < ri2 and pos[i, 2] + math.sqrt(ri2 - h2) > pos[j, 2] + rj * zeta_s
+    return lies_above(i, xface, pos[j, 1], pos[j, 2] + rj * zeta_s, pos, radius, prm.length,
+                      prm.width)
 
 
 @jit
@@ -1355,14 +1353,18 @@ def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes
     if fill(pos, n, head, nxt, dims, sizes) >= 0:
         return
     for i in range(n):
+        u = local_velocity(pos[i], t, useries, prm)
+        u02_sum[i] += u * u
+        if prm.wake_on and prm.bury and fully_buried(i, pos[i], radius[i], pos, radius, state,
+                                                     fixed, head, nxt, dims, sizes, zeta,
+                                                     prm.r_max):
+            continue  # every slice sees U_xr = 0: U_r^2 = 0
         nwc = 0
         if prm.wake_on:
             nwc = max(0, wake_candidates(i, pos[i], radius[i], 0.0, pos, radius, state, fixed,
                                          head, nxt, dims, sizes,
                                          prm.wake_search, prm.r_max, prm.bury, cand, wc))
-        u = local_velocity(pos[i], t, useries, prm)
         wake_factors(pos[i], radius[i], wc, nwc, pos, radius, zeta, prm, fac, mk, rt)
         ur2 = drag_force(u, vel[i], radius[i], fac, mk, vel, area, prm.rho_f, prm.mu, prm.u_bar,
                          prm.wake_on, prm.curve, prm.cd_const, force)
         ur2_sum[i] += ur2
-        u02_sum[i] += u * u

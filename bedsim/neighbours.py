@@ -100,7 +100,7 @@ def fill(pos, count, head, nxt, dims, sizes):
 
 
 @jit
-def _axis_range(lo, hi, h, n):
+def axis_range(lo, hi, h, n):
     """First cell and number of cells covering ``[lo, hi]`` on a periodic
     axis of ``n`` cells of size ``h``; never visits a cell twice."""
     i0 = int(np.floor(lo / h))
@@ -129,8 +129,8 @@ def gather_box(x_lo, x_hi, y_lo, y_hi, z_lo, z_hi, head, nxt, dims, sizes, out):
     number, or -1 if ``out`` is too small.
     """
     nx, ny, nz = dims[0], dims[1], dims[2]
-    x0, cx = _axis_range(x_lo, x_hi, sizes[0], nx)
-    y0, cy = _axis_range(y_lo, y_hi, sizes[1], ny)
+    x0, cx = axis_range(x_lo, x_hi, sizes[0], nx)
+    y0, cy = axis_range(y_lo, y_hi, sizes[1], ny)
     z0 = max(0, int(np.floor(z_lo / sizes[2])))
     z1 = min(nz - 1, int(np.floor(z_hi / sizes[2])))
     count = 0

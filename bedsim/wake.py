@@ -43,7 +43,7 @@ import numpy as np
 from .drag import drag_coefficient
 from .geometry import min_image
 from .jit import jit
-from .neighbours import gather_box
+from .neighbours import axis_range, gather_box
 
 
 UNSHADED = -1
@@ -61,6 +61,17 @@ def buried_code(j):
 @jit
 def is_buried(code):
     return code <= _BURIED0
+
+
+@jit
+def lies_above(j, px, py, pz, pos, radius, length, width):
+    """Does the vertical line up from the point ``(px, py, pz)`` [m] meet
+    grain ``j`` (through the nearest periodic image)?"""
+    dx = min_image(px - pos[j, 0], length)
+    dy = min_image(py - pos[j, 1], width)
+    h2 = dx * dx + dy * dy
+    rj2 = radius[j] * radius[j]
+    return h2 < rj2 and pos[j, 2] + math.sqrt(rj2 - h2) > pz
 
 
 @jit
@@ -126,6 +137,40 @@ def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
         nb += 1
     out[last] = nb
     return n
+
+
+@jit
+def fully_buried(i, x, r, pos, radius, state, fixed, head, nxt, dims, sizes, zeta, r_max):
+    """Is every slice of grain ``i`` (centre ``x``, radius ``r``) buried, a
+    resting or fixed grain above each face point? Scans the cells above
+    layer by layer, from the bottom, and stops as soon as it is (deep in a
+    bed, at the grains just above). The same test as :func:`slice_wake`."""
+    ns = zeta.shape[0]
+    done = np.zeros(ns, dtype=np.bool_)
+    face = np.empty(ns)
+    for k in range(ns):
+        face[k] = x[0] - r * math.sqrt(max(0.0, 1.0 - zeta[k] * zeta[k]))
+    left = ns
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    x0, cx = axis_range(x[0] - r - r_max, x[0] + r_max, sizes[0], nx)
+    y0, cy = axis_range(x[1] - r_max, x[1] + r_max, sizes[1], ny)
+    z0 = max(0, int(np.floor((x[2] - r - r_max) / sizes[2])))
+    for iz in range(z0, nz):
+        for jy in range(cy):
+            iy = (y0 + jy) % ny
+            for jx in range(cx):
+                j = head[(iz * ny + iy) * nx + (x0 + jx) % nx]
+                while j >= 0:
+                    if j != i and (state[j] >= 4 or fixed[j]):
+                        for k in range(ns):
+                            if not done[k] and lies_above(j, face[k], x[1], x[2] + r * zeta[k],
+                                                          pos, radius, sizes[3], sizes[4]):
+                                done[k] = True
+                                left -= 1
+                        if left == 0:
+                            return True
+                    j = nxt[j]
+    return False
 
 
 @jit
@@ -203,14 +248,9 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
     last = cand.shape[0] - 1
     for q in range(cand[last]):
         j = cand[last - 1 - q]
-        dy = min_image(pos[j, 1] - x[1], width)
-        rj2 = radius[j] * radius[j]
         for k in range(ns):
-            if is_buried(maker[k]):
-                continue
-            dx = min_image(xface[k] - pos[j, 0], length)
-            h2 = dx * dx + dy * dy
-            if h2 < rj2 and pos[j, 2] + math.sqrt(rj2 - h2) > x[2] + r * zeta[k]:
+            if not is_buried(maker[k]) and lies_above(j, xface[k], x[1], x[2] + r * zeta[k],
+                                                      pos, radius, length, width):
                 maker[k] = buried_code(j)
                 fac[k] = 0.0
                 ratio[k] = -np.inf  # no wake maker can change it

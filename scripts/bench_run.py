@@ -93,20 +93,23 @@ def measure(sets, stretch, repeats, warmup):
                 fixed=int(grains.fixed.sum()))
 
 
-def whole_run():
+def whole_run(sets=()):
     """Wall time [s] of one whole `bedsim run` of configs/paper_mixed.yaml
-    (5 simulated s, output included, from a built bed), and its simulated s."""
+    with ``--set`` overrides ``sets`` (5 simulated s, output included, from
+    a built bed), and its simulated s."""
     import subprocess
     import tempfile
 
-    case = load_case(ROOT / "configs" / "paper_mixed.yaml")
+    case_file = str(ROOT / "configs" / "paper_mixed.yaml")
+    case = load_case(case_file, list(sets))
+    extra = [a for s in sets for a in ("--set", s)]
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "bedsim"]
-        subprocess.run(cmd + ["build-bed", str(ROOT / "configs" / "paper_mixed.yaml"), "-o",
-                              f"{tmp}/bed.nc", "-q"], check=True)
+        subprocess.run(cmd + ["build-bed", case_file, "-o", f"{tmp}/bed.nc", "-q"] + extra,
+                       check=True)
         t0 = time.perf_counter()
-        subprocess.run(cmd + ["run", str(ROOT / "configs" / "paper_mixed.yaml"), "--bed",
-                              f"{tmp}/bed.nc", "-o", f"{tmp}/run.nc", "-q"], check=True)
+        subprocess.run(cmd + ["run", case_file, "--bed", f"{tmp}/bed.nc", "-o", f"{tmp}/run.nc",
+                              "-q"] + extra, check=True)
         return time.perf_counter() - t0, case.time.duration
 
 
@@ -117,9 +120,10 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--warmup", type=float, default=0.02, help="simulated seconds before timing")
     ap.add_argument("--full", action="store_true",
-                    help="also time one whole `bedsim run` of the case (5 simulated s, ~10 min)")
+                    help="also time one whole `bedsim run` of each bed (5 simulated s; "
+                         "about 5 and 7 minutes)")
     args = ap.parse_args()
-    full = whole_run() if args.full else None
+    full = (whole_run(), whole_run(["bed.count=3300"])) if args.full else None
     base = measure([], args.stretch, args.repeats, args.warmup)
     deep = measure(["bed.count=3300"], args.stretch, args.repeats, args.warmup)
     ratio = base["rate"] / deep["rate"]
@@ -134,7 +138,7 @@ def main():
         f"- Timing: median of {args.repeats} stretches of {args.stretch} s simulated each, after "
         f"{args.warmup} s of warm-up (compilation and the start-up transient), single thread, "
         "shared noisy machine. The target asks for 5 simulated seconds: the stretches are short "
-        "so that `make bench` stays quick; `--full` adds one whole 5 s run.",
+        "so that `make bench` stays quick; `--full` adds one whole 5 s run of each bed.",
         "",
         "| bed | grains (fixed) | simulated s / wall s | grain-steps / s | mean fraction moving |",
         "|---|---:|---:|---:|---:|",
@@ -143,10 +147,12 @@ def main():
         lines.append(f"| {name} | {r['n']} ({r['fixed']}) | {r['rate']:.4f} | {r['grain_steps']:.3g} "
                      f"| {r['moving']:.3f} |")
     if full is not None:
-        wall, sim_s = full
-        lines += ["", f"One whole `bedsim run` of the case ({sim_s:g} simulated s, frames every "
-                  f"0.01 s, from a built bed; one run, start-up included): {wall:.0f} s wall, "
-                  f"{sim_s / wall:.4f} simulated s / wall s."]
+        (wall, sim_s), (wall_deep, _) = full
+        lines += ["", f"One whole `bedsim run` of each bed ({sim_s:g} simulated s, frames every "
+                  f"0.01 s, from a built bed; one run each, start-up included): paper size "
+                  f"{wall:.0f} s wall, {sim_s / wall:.4f} simulated s / wall s; 3x deeper "
+                  f"{wall_deep:.0f} s wall, {sim_s / wall_deep:.4f} simulated s / wall s "
+                  f"({wall_deep / wall:.2f}x)."]
     lines += [
         "",
         f"Target: at least {target} simulated s per wall s: **{'PASS' if base['rate'] >= target else 'FAIL'}** "

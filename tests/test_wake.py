@@ -9,7 +9,7 @@ import pytest
 
 from bedsim import engine
 from bedsim.tilt import surface_mask
-from bedsim.wake import drag_force, is_buried, slice_wake, wake_candidates
+from bedsim.wake import drag_force, fully_buried, is_buried, slice_wake, wake_candidates
 
 from .enginekit import particles, sim_from_case_text, sim_from_yaml
 
@@ -80,16 +80,24 @@ def test_wake_factors_and_buried_slices_match_brute_force(mode):
     # some grains set moving: moving grains shade but never bury
     sim.state[::7] = np.where(sim.fixed[::7], sim.state[::7], 1)
     rng = np.random.default_rng(3)
-    n_buried = 0
+    n_buried = n_whole = 0
     for i in rng.choice(len(sim.radius), 120, replace=False):
         fac, mk = shading(sim, i)
         buried, factor = oracle(sim, i)
         got = np.array([is_buried(m) for m in mk])
         np.testing.assert_array_equal(got, buried)
+        if mode == "sheltered":  # the hiding sample's shortcut for grains deep in the bed
+            g = sim.filled_grid()
+            whole = fully_buried(i, sim.pos[i], sim.radius[i], sim.pos, sim.radius, sim.state,
+                                 sim.fixed, g.head, g.nxt, g.dims, g.sizes, sim.zeta,
+                                 sim.prm.r_max)
+            assert whole == buried.all()
+            n_whole += whole
         np.testing.assert_allclose(fac[~got], factor[~got], rtol=0, atol=1e-12)
         assert (fac[got] == 0.0).all()
         n_buried += got.sum()
     assert (n_buried > 100) == (mode == "sheltered")
+    assert n_whole > 10 or mode == "exposed"
 
 
 def test_a_grain_below_a_resting_grain_feels_no_flow():
