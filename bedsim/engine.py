@@ -49,7 +49,7 @@ from .jit import cycles, jit
 from .motion import (constrained_accel, project_onto_supports, remove_normal_velocity,
                      support_normal, tangential_mass)
 from .neighbours import fill, gather, gather_box
-from .wake import (buried_code, drag_force, fully_buried, is_buried, lies_above, slice_ratio,
+from .wake import (buried_code, drag_force, fully_buried, is_buried, lies_above, section_ratio,
                    slice_wake, wake_candidates)
 
 NONE = -2
@@ -598,9 +598,12 @@ def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, sl
         return
     x = pos[i]
     r = radius[i]
-    m = gather_box(x[0] - prm.r_max - slack, x[0] + r + prm.wake_search + prm.r_max + slack,
+    # a grain j it shades has its face 0 < l_d <= search downstream of it
+    # and a slice within r of its height, so |z_j - z| < r + r_j; the slack
+    # covers where it made j's wake one step ago
+    m = gather_box(x[0] - slack, x[0] + prm.wake_search + prm.r_max + slack,
                    x[1] - r - slack, x[1] + r + slack,
-                   x[2] - r - 2.0 * prm.r_max - slack, x[2] + r + 2.0 * prm.r_max + slack,
+                   x[2] - r - prm.r_max - slack, x[2] + r + prm.r_max + slack,
                    head, nxt, dims, sizes, cand)
     if m < 0:
         for j in range(valid.shape[0]):
@@ -610,15 +613,22 @@ def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, sl
         j = cand[p]
         if j == i or valid[j] == STALE or state[j] != 4:
             continue
+        dy = min_image(pos[i, 1] - pos[j, 1], prm.width)
+        if abs(dy) >= r + slack:
+            # i misses j's line of slices, and missed it where it was when j
+            # was looked at (had i made j's wake since, j would be stale)
+            continue
         if _holds(makers[j], zeta.shape[0], i):
             valid[j] = STALE
             continue
-        dy = min_image(pos[i, 1] - pos[j, 1], prm.width)
         if dy * dy >= r * r:
-            continue  # i's cross-section misses j's line of slices (slice_ratio: inf)
+            continue  # i shades none of j's slices
+        hw = math.sqrt(r * r - dy * dy)
+        rj = radius[j]
         for s in range(zeta.shape[0]):
-            q, _l, _h = slice_ratio(pos[j], radius[j], zeta[s], i, pos, radius, prm.length,
-                                    prm.width, prm.wake_search)
+            xface = pos[j, 0] - rj * math.sqrt(max(0.0, 1.0 - zeta[s] * zeta[s]))
+            q, _l, _h = section_ratio(xface, pos[j, 2] + rj * zeta[s], i, hw, pos, prm.length,
+                                      prm.wake_search)
             if q < ratios[j, s]:
                 valid[j] = STALE
                 break

@@ -174,20 +174,15 @@ def fully_buried(i, x, r, pos, radius, state, fixed, head, nxt, dims, sizes, zet
 
 
 @jit
-def slice_ratio(x, r, zeta, j, pos, radius, length, width, search):
-    """``(l_d / h_p, l_d, h_p)`` of grain ``j`` for the slice at offset
-    ``zeta`` of a grain at ``x``; ratio ``inf`` if ``j`` does not shade it."""
-    zk = x[2] + r * zeta
-    dy = min_image(pos[j, 1] - x[1], width)
-    rj = radius[j]
-    if dy * dy >= rj * rj:
-        return np.inf, 0.0, 0.0
-    hw = math.sqrt(rj * rj - dy * dy)  # radius of j's circle in the plane y = y_i
+def section_ratio(xface, zk, j, hw, pos, length, search):
+    """``(l_d / h_p, l_d, h_p)`` of grain ``j`` for a slice with face point
+    ``(xface, y, zk)`` [m], where ``hw`` [m] is the radius of ``j``'s circle
+    in the plane of the slice's line (``sqrt(r_j^2 - dy^2)``); ratio ``inf``
+    if ``j`` does not shade it."""
     dz = pos[j, 2] - zk
     if dz >= hw or dz <= -hw:
         return np.inf, 0.0, 0.0
     hp = dz + hw
-    xface = x[0] - r * math.sqrt(max(0.0, 1.0 - zeta * zeta))
     ld = xface - pos[j, 0]
     ld -= length * math.floor(ld / length)
     if ld <= 0.0 or ld > search:
@@ -203,10 +198,10 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
     -inf if buried) per slice, from the candidates of :func:`wake_candidates`
     (``cand[:nc]`` and the burying grains at the tail of ``cand``).
 
-    The same numbers as :func:`slice_ratio` for every slice and candidate
-    (ties go to the earlier candidate), with the candidate's cross-section
-    in the plane ``y = y_i`` computed once for all slices: this loop is the
-    engine's most frequent."""
+    Every slice and candidate (ties go to the earlier candidate), with the
+    candidate's cross-section in the plane ``y = y_i`` computed once for all
+    slices (:func:`section_ratio`): this loop is the engine's most
+    frequent."""
     ns = zeta.shape[0]
     bl = np.zeros(ns)
     bh = np.zeros(ns)
@@ -225,15 +220,7 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
         if pos[j, 2] + hw <= x[2] - r or pos[j, 2] - hw >= x[2] + r:
             continue  # j's section lies wholly above or below the grain's slices
         for k in range(ns):
-            dz = pos[j, 2] - (x[2] + r * zeta[k])
-            if dz >= hw or dz <= -hw:
-                continue
-            hp = dz + hw
-            ld = xface[k] - pos[j, 0]
-            ld -= length * math.floor(ld / length)
-            if ld <= 0.0 or ld > search:
-                continue
-            q = ld / hp
+            q, ld, hp = section_ratio(xface[k], x[2] + r * zeta[k], j, hw, pos, length, search)
             if q < ratio[k]:
                 ratio[k] = q
                 maker[k] = j
@@ -246,8 +233,8 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
             f = math.erf((bl[k] - offset * bh[k]) / (5.0 * bh[k]))
             fac[k] = min(1.0, max(0.0, f))
     last = cand.shape[0] - 1
-    for q in range(cand[last]):
-        j = cand[last - 1 - q]
+    for b in range(cand[last]):
+        j = cand[last - 1 - b]
         for k in range(ns):
             if not is_buried(maker[k]) and lies_above(j, xface[k], x[1], x[2] + r * zeta[k],
                                                       pos, radius, length, width):
