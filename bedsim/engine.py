@@ -992,8 +992,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 if must >= 0:
                     # the blocking contact cannot carry it either: a jam
                     stats[STAT_JAMS] += 1
-                    _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
-                                   head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
+                    _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers,
+                                   ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
+                                   scr, stats)
                     return
             for s in range(n):
                 sups[s] = idx[best[s]]
@@ -1031,8 +1032,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 # grain: even as a support): no motion is left (a jam). As at
                 # the event cap, the grain stays where the step began, stopped.
                 stats[STAT_JAMS] += 1
-                _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
-                               head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
+                _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers,
+                               ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr,
+                               stats)
                 return
             if s_col == 0.0 and j_col == last_zero and vstart < prm.rest_speed:
                 forced = j_col  # a slow grain: the next supports must hold it

@@ -49,10 +49,11 @@ def test_strong_forcing_run_keeps_grains_apart_and_counts_flux():
     assert total / width == pytest.approx(rhs, rel=1e-12, abs=1e-18)
 
 
-def test_direct_and_shortcut_engines_agree():
+@pytest.mark.parametrize("buried", ["sheltered", "exposed"])
+def test_direct_and_shortcut_engines_agree(buried):
     runs = []
     for direct in ("false", "true"):
-        sim = sim_from_case_text(STRONG, sets=[f"engine.direct={direct}"])
+        sim = sim_from_case_text(STRONG, sets=[f"engine.direct={direct}", f"wake.buried={buried}"])
         states = []
         for _ in range(30):
             sim.advance(10)
