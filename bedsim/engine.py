@@ -18,8 +18,10 @@ velocity ``u(x, t)``. While none of those grains moves, the verdict is an
 interval ``u_lo <= u <= u_hi`` computed once (:func:`rest_thresholds`);
 locked grains need nothing. Grains that move or stop invalidate the cached
 verdicts of the grains they touch, before or after the move, and of those
-whose wake they enter (:func:`invalidate_around`, :func:`invalidate_wake`);
-a grain that only comes near cannot change a verdict. ``engine.direct: true``
+whose wake they enter (:func:`invalidate_around`, :func:`invalidate_wake`),
+and a grain that starts or stops, those below it whose slices it buries or
+buried (:func:`invalidate_below`); a grain that only comes near cannot
+change a verdict. ``engine.direct: true``
 re-evaluates every resting grain at every step instead.
 
 Arrays (N grains; all caller-owned):
