@@ -90,7 +90,7 @@ def measure(sets, stretch, repeats, warmup):
     return dict(n=len(sim.radius), tau=shields(case, forcing, d50), rate=statistics.median(rates),
                 rates=rates, moving=float(np.mean(moving)), counts=counts, shares=shares,
                 grain_steps=statistics.median(rates) / sim.dt * len(sim.radius),
-                fixed=int(grains.fixed.sum()))
+                fixed=int(grains.fixed.sum()), wall=total)
 
 
 def whole_run(sets=()):
@@ -169,6 +169,27 @@ def main():
     for key in base["shares"]:
         lines.append(f"| {key.replace(' ', '&nbsp;', 2) if key.startswith(' ') else key} "
                      f"| {base['shares'][key]:.1%} | {deep['shares'][key]:.1%} |")
+    lines += [
+        "",
+        "Cost per unit of work over the timed stretches (wall time of the phase over its count).",
+        "",
+        "| | paper size | 3x deeper |",
+        "|---|---:|---:|",
+    ]
+    units = (
+        ("moving grains per step", lambda r: r["counts"]["moving_grain_steps"] / r["counts"]["steps"]),
+        ("resting grains looked at per step",
+         lambda r: r["counts"]["rest_evaluations"] / r["counts"]["steps"]),
+        ("µs per moving grain-step (all of advance)",
+         lambda r: 1e6 * r["shares"]["moving grains (all of advance)"] * r["wall"]
+         / r["counts"]["moving_grain_steps"]),
+        ("µs per resting grain looked at (verdicts, thresholds, starts)",
+         lambda r: 1e6 * r["shares"]["resting grains (verdicts, thresholds, starts)"] * r["wall"]
+         / r["counts"]["rest_evaluations"]),
+        ("ms per step", lambda r: 1e3 * r["wall"] / r["counts"]["steps"]),
+    )
+    for name, f in units:
+        lines.append(f"| {name} | {f(base):.3g} | {f(deep):.3g} |")
     lines += [
         "",
         "Events per moving grain-step (engine counters over the timed stretches).",
