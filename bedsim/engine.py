@@ -711,7 +711,10 @@ def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, ve
 
     Candidates are found along the swept chord, widened by a bound on the
     path's deviation from it, so a grain fast enough to pass a neighbour
-    within the step still meets it. Returns ``(s, j)``; ``s = inf`` if none.
+    within the step still meets it. Each candidate is tested only inside
+    the window before the earliest contact found so far (so the result does
+    not depend on the order the cells are searched in, even when the leg's
+    end overlaps several grains). Returns ``(s, j)``; ``s = inf`` if none.
     """
     cand = scr[0]
     r = radius[i]
@@ -759,14 +762,23 @@ def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, ve
                 best_s = 0.0
                 best_j = j
             continue
+        # a time before the earliest contact found so far at which the gap
+        # is negative (the end of that window, or the chord's closest
+        # approach inside it); none: j is not met first
         s_neg = -1.0
-        if _gap(x_end, r, j, pos, radius, prm) < 0.0:
-            s_neg = hs
-        elif 0.0 < uu < 1.0:
+        s_hi = min(hs, best_s)
+        if s_hi == hs:
+            g_hi = _gap(x_end, r, j, pos, radius, prm)
+        else:
+            hermite(x0, v0, x_end, v_end, hs, s_hi, xs)
+            g_hi = _gap(xs, r, j, pos, radius, prm)
+        if g_hi < 0.0:
+            s_neg = s_hi
+        elif 0.0 < uu * hs < s_hi:
             hermite(x0, v0, x_end, v_end, hs, uu * hs, xs)
             if _gap(xs, r, j, pos, radius, prm) < 0.0:
                 s_neg = uu * hs
-        if s_neg < 0.0 or s_neg > best_s:
+        if s_neg < 0.0:
             continue
         sj = _locate_contact(i, j, x0, v0, x_end, v_end, hs, s_neg, pos, radius, prm, xs)
         if sj < best_s:

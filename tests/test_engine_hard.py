@@ -111,3 +111,28 @@ def test_fast_grain_does_not_tunnel_through_a_neighbour():
     sim.advance(1)
     assert sim.vel[1, 0] < 0  # it collided and rebounded
     assert sim.pos[1, 0] < 0.1 - D + 1e-9
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_the_nearer_of_two_grains_hit_within_one_step_is_hit_first(sign):
+    # 3 m/s for 1 ms covers 3 mm. Straight ahead, 0.5 mm away, lies grain N;
+    # beside the path lies grain F, which the path would touch after 1.5 mm.
+    # The end of the step overlaps both. The grain must hit N, once, head on,
+    # and rebound, whichever of the two the collision search meets first (the
+    # search goes through the cells in order of x: the mirrored scene, moving
+    # toward -x, meets them in the other order).
+    z = 0.02
+    near = dict(x=0.1 + sign * (D + 0.5e-3), y=0.025, z=z, diameter=D, fixed="true")
+    far = dict(x=0.1 + sign * (math.sqrt(D**2 - (0.95 * D) ** 2) + 1.5e-3), y=0.025 + 0.95 * D,
+               z=z, diameter=D, fixed="true")
+    sim = sim_from_yaml("domain: {length: 0.2, width: 0.05}\n"
+                        "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
+                        "physics: {drag: false, buoyancy: false, added_mass: false}\n"
+                        "gravity: {g: 1.0e-6}\n"
+                        + particles(near, far, dict(x=0.1, y=0.025, z=z, diameter=D, vx=3.0 * sign)))
+    sim.advance(1)
+    assert sim.stats_dict()["rebounds"] == 1
+    assert sim.vel[2, 0] * sign < 0 and abs(sim.vel[2, 1]) < 1e-9  # straight back off N
+    assert (sim.pos[2, 0] - 0.1) * sign < 0.5e-3  # it never went past where it touched N
+    for j in (0, 1):
+        assert np.linalg.norm(sim.pos[2] - sim.pos[j]) - D > -1e-9
