@@ -796,23 +796,60 @@ def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, ve
 
 
 @jit
-def _locate_loss(i, x0, v0, t, h, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta, area,
-                 prm, scr, xs, vs, lam):
-    """Bisection for the instant in ``(0, h]`` where the smallest normal
-    force turns negative; returns the first sampled time just past it (so
-    the contact is lost there, not still marginally held)."""
+def _locate_loss(i, x0, v0, t, h, lmin_h, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta,
+                 area, prm, scr, xs, vs, x1, v1, lam):
+    """The instant in ``(0, h]`` where the smallest normal force ``lmin(s)``
+    [N] turns negative on the leg's path (``lmin_h < 0`` at ``h``, where the
+    leg's end state is in ``(x1, v1)``). Returns the first sampled time just
+    past it (so the contact is lost there, not still marginally held),
+    within ``1e-9 dt``, and leaves the state there in ``(x1, v1)``.
+
+    Returns 0 (the state at the leg's start in ``(x1, v1)``) when the
+    force does not push at the start either: the contact is not held at
+    all (a tie of the support choice, decided by round-off).
+
+    Illinois regula falsi on the bracket ``lmin(lo) >= 0 > lmin(hi)``:
+    superlinear where ``lmin`` is smooth; a point within 1 % of the
+    bracket's width from an end is moved to that distance, so the bracket
+    shrinks at least to 99 % per sample. Every sample is an exact path
+    point (:func:`_path_point`)."""
+    for q in range(3):
+        xs[q] = x0[q]
+        vs[q] = v0[q]
+    flo = settle_on_supports(i, xs, vs, t, sups, k, wc, nwc, pos, vel, radius, vol, useries,
+                             zeta, area, prm, scr, lam)
+    if not flo > 0.0:
+        for q in range(3):
+            x1[q] = xs[q]
+            v1[q] = vs[q]
+        return 0.0
     lo = 0.0
     hi = h
+    fhi = lmin_h
+    side = 0
     for _it in range(60):
-        mid = 0.5 * (lo + hi)
-        lmin = _path_point(i, x0, v0, t, mid, sups, k, wc, nwc, pos, vel, radius, vol, useries,
-                           zeta, area, prm, scr, xs, vs, lam)
-        if lmin < 0.0:
-            hi = mid
-        else:
-            lo = mid
         if hi - lo < 1e-9 * prm.dt:
             break
+        w = hi - lo
+        mid = hi - fhi * w / (fhi - flo)
+        mid = min(max(mid, lo + 0.01 * w), hi - 0.01 * w)
+        f = _path_point(i, x0, v0, t, mid, sups, k, wc, nwc, pos, vel, radius, vol, useries,
+                        zeta, area, prm, scr, xs, vs, lam)
+        if f < 0.0:
+            hi = mid
+            fhi = f
+            for q in range(3):
+                x1[q] = xs[q]
+                v1[q] = vs[q]
+            if side == -1:
+                flo *= 0.5
+            side = -1
+        else:
+            lo = mid
+            flo = f
+            if side == 1:
+                fhi *= 0.5
+            side = 1
     return hi
 
 
@@ -944,6 +981,7 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
     n_partners = 0
     last_zero = NONE
     forced = NONE
+    zero_loss = False  # the last leg lost a support at its start
     stats[STAT_MOVING_STEPS] += 1
     c0 = cycles()
     if vstart < prm.rest_speed:
@@ -1029,10 +1067,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                                   useries, zeta, area, prm, scr, lam)
         s_loss = h
         if k > 0 and lmin < 0.0:
-            s_loss = _locate_loss(i, x0, v0, tt, h, sups, k, wc, nwc, pos, vel, radius, vol,
-                                  useries, zeta, area, prm, scr, xs, vs, lam)
-            _path_point(i, x0, v0, tt, s_loss, sups, k, wc, nwc, pos, vel, radius, vol, useries,
-                        zeta, area, prm, scr, x1, v1, lam)
+            s_loss = _locate_loss(i, x0, v0, tt, h, lmin, sups, k, wc, nwc, pos, vel, radius,
+                                  vol, useries, zeta, area, prm, scr, xs, vs, x1, v1, lam)
         c1 = cycles()
         stats[PHASE_INTEGRATE] += c1 - c0
         s_col, j_col = earliest_collision(i, x0, v0, tt, s_loss, x1, v1, sups, k, wc, nwc,
@@ -1040,6 +1076,7 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                                           sizes, useries, zeta, area, prm, slack, scr, xs, vs, lam)
         stats[PHASE_COLLIDE] += cycles() - c1
         if s_col <= s_loss and j_col != NONE:
+            zero_loss = False
             if s_col == 0.0 and j_col == last_zero and (forced == j_col
                                                         or vstart >= prm.rest_speed):
                 # the same contact blocks the motion again at once (for a slow
@@ -1145,6 +1182,18 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 capped = False
                 break
             continue
+        if s_loss == 0.0:
+            if zero_loss:
+                # the supports chosen afresh let go at once again: no set
+                # carries it (an ambiguous choice), a jam as below
+                stats[STAT_JAMS] += 1
+                _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers,
+                               ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
+                               scr, stats)
+                return
+            zero_loss = True
+        else:
+            zero_loss = False
         if s_loss < h:
             stats[STAT_LOSSES] += 1
             h -= s_loss
