@@ -703,6 +703,28 @@ def _locate_contact(i, j, x0, v0, x1, v1, hs, s_hi, pos, radius, prm, xs):
 
 
 @jit
+def _push_out(x, r, overlap, n_c, sups, k, pos, radius, prm):
+    """Move a grain at ``x`` that overlaps a new contact (normal ``n_c``) by
+    ``overlap`` [m] out of it, along the part of ``n_c`` tangent to its ``k``
+    supports, so it stays on them (to second order in the overlap). The
+    overlap is that of the exact state at the located instant, which the
+    located dense-output point misses by O(dt^4)."""
+    ns = np.empty((2, 3))
+    for s in range(k):
+        support_normal(x, r, sups[s], pos, radius, prm.length, prm.width, ns, s)
+    d = n_c.copy()
+    remove_normal_velocity(d, ns, k)
+    dn = d[0] * n_c[0] + d[1] * n_c[1] + d[2] * n_c[2]
+    if dn < 0.1:
+        # the new contact's normal lies (nearly) among the supports' normals
+        for q in range(3):
+            d[q] = n_c[q]
+        dn = 1.0
+    for q in range(3):
+        x[q] += overlap / dn * d[q]
+
+
+@jit
 def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, vel, radius,
                        vol, state, fixed, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
                        scr, xs, vs, lam):
@@ -1113,8 +1135,7 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
             # "the position is adjusted so that the particles are just in contact"
             overlap = -_gap(x0, r, j_col, pos, radius, prm)
             if overlap > 0.0:
-                for q in range(3):
-                    x0[q] += overlap * n_c[q]
+                _push_out(x0, r, overlap, n_c, sups, k, pos, radius, prm)
             if j_col == FLOOR or state[j_col] >= 4 or fixed[j_col]:
                 vn = -(v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2])
                 st = stokes_number(prm.rho_s * vol[i], vn, prm.mu, reduced(r, rj))

@@ -28,6 +28,27 @@ def overlaps(sim):
     return -gap.min() if len(gap) else 0.0
 
 
+@pytest.mark.parametrize("dt", [1.0e-3, 2.0e-3])
+def test_paper_bed_at_large_steps_keeps_grains_apart(dt):
+    # The shipped paper-size bed under its turbulent forcing at 10 and 20 times
+    # its step: grains cover tens of micrometres per step and meet several
+    # others in one. Before the collision search tested each candidate only
+    # before the earliest contact found, a grain went 3 um into a neighbour
+    # here at 1 ms; before the push-out kept to the supports' tangent plane,
+    # one went 20 nm into its support at 2 ms.
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "configs" / "paper_mixed.yaml").read_text()
+    sim = sim_from_case_text(text, sets=[f"time.dt={dt}"])
+    tol = sim.case.collisions.tolerance
+    for _ in range(5):
+        sim.advance(int(round(0.02 / dt)))
+        assert np.isfinite(sim.pos).all() and np.isfinite(sim.vel).all()
+        assert overlaps(sim) < 2 * tol
+        assert (sim.pos[:, 2] - sim.radius > -2 * tol).all()
+    assert (sim.state <= 3).sum() >= 20  # the forcing moves grains
+
+
 def test_strong_forcing_run_keeps_grains_apart_and_counts_flux():
     sim = sim_from_case_text(STRONG)
     x0, xu0 = sim.pos[:, 0].copy(), sim.xu.copy()
