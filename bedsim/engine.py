@@ -219,6 +219,16 @@ def rk4(i, x0, v0, t, h, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta,
 
 
 @jit
+def onto_supports(i, x, v, sups, k, pos, radius, prm, nrm):
+    """Project grain ``i`` at (x, v) onto its ``k`` supports together: the
+    centre onto every contact, the velocity tangent to all (PHYSICS.md 2)."""
+    if k == 0:
+        return
+    project_onto_supports(x, radius[i], sups, k, pos, radius, prm.length, prm.width, nrm)
+    remove_normal_velocity(v, nrm, k)
+
+
+@jit
 def settle_on_supports(i, x, v, t, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta,
                        area, prm, scr, lam):
     """Project (x, v) onto the supports and return the smallest normal force
@@ -226,8 +236,7 @@ def settle_on_supports(i, x, v, t, sups, k, wc, nwc, pos, vel, radius, vol, user
     _c, _w, _i, nrm, dinv, fac, mk, rt, wk = scr
     if k == 0:
         return np.inf
-    project_onto_supports(x, radius[i], sups, k, pos, radius, prm.length, prm.width, nrm)
-    remove_normal_velocity(v, nrm, k)
+    onto_supports(i, x, v, sups, k, pos, radius, prm, nrm)
     force = wk[10]  # rk4's work rows are free again here
     acc = wk[8]
     if not accel(i, x, v, t, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta, area, prm,
@@ -1073,8 +1082,7 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
             for s in range(n):
                 sups[s] = idx[best[s]]
             k = n
-            settle_on_supports(i, x0, v0, tt, sups, k, wc, nwc, pos, vel, radius, vol, useries,
-                               zeta, area, prm, scr, lam)
+            onto_supports(i, x0, v0, sups, k, pos, radius, prm, nrm)
             need_select = False
         c0 = cycles()
         stats[PHASE_SUPPORTS] += c0 - c1
