@@ -2,6 +2,8 @@
 #   make demo   build the shipped demo bed and run it
 #   make test   run the test suite
 #   make bench  write the benchmark reports under benchmarks/
+#   make bench-dt  speed against error of the time step (benchmarks/dt.md;
+#               about 30 minutes on one core)
 #   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
 #               still water, tilt tests before and after, analysis into
 #               docs/figures/paper_mixed, and the tilt test of a dynamically
@@ -16,7 +18,7 @@ OUT    ?= out
 PAPER   = $(OUT)/paper_mixed
 FIGS   ?= docs/figures/paper_mixed
 
-.PHONY: demo test bench env clean paper-figures
+.PHONY: demo test bench bench-dt env clean paper-figures
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -42,6 +44,9 @@ bench: env
 	$(PY) scripts/bench_build.py --out benchmarks/build_bed.md
 	$(PY) scripts/bench_run.py --out benchmarks/run.md
 	$(PY) scripts/compare_bed_methods.py --out benchmarks/bed_methods.md
+
+bench-dt: env
+	$(PY) scripts/bench_dt.py --out benchmarks/dt.md
 
 # The paper's pocket-angle experiment ("Hiding and pocket friction angles"):
 # the bed under the turbulent series, then still water until every grain rests.

@@ -29,9 +29,11 @@ Arrays (N grains; all caller-owned):
 - ``pos`` (N, 3) [m], ``vel`` (N, 3) [m/s], ``radius`` (N,) [m], ``vol`` (N,) [m3]
 - ``state`` (N,) int8 1..5, ``fixed`` (N,) bool, ``sup`` (N, 2) int64 supports
   (grain index, ``FLOOR``, or ``NONE``), ``xu`` (N,) unwrapped x [m]
-- ``valid`` (N,) int8 (``STALE``, ``CACHED``, ``UNCACHED``), ``u_lo``, ``u_hi``
-  (N,) [m/s], ``makers`` (N, ns) int64 and ``ratios`` (N, ns): the cached
-  verdicts of resting grains
+- ``valid`` (N,) int8 (``STALE``, ``CACHED``, ``UNCACHED``, ``WAKE``),
+  ``u_lo``, ``u_hi`` (N,) [m/s], ``makers`` (N, ns) int64 and ``ratios``
+  (N, ns): the cached verdicts of resting grains; ``looked`` (N, 2 + MAXC)
+  int64: the step a resting grain was last looked at, its contact count
+  and its contacts then (``WAKE`` reuses them)
 - ``acc`` (N,) float64: per-grain sums for analysis, ``acc_ur2`` and
   ``acc_u02`` of ``U_r^2`` and ``U_0^2 = u^2`` at every output sample
 - ``stats`` int64 counters (see ``STAT_*``)
@@ -62,6 +64,8 @@ STALE = 0     # a neighbour or wake maker changed since it was last looked at
 CACHED = 1    # its thresholds u_lo <= u <= u_hi hold until a neighbour changes
 UNCACHED = 2  # looked at, verdict not cached (it must be looked at every step),
               # and nothing has changed around it since
+WAKE = 3      # only its shading changed since it was last looked at: its contacts
+              # (kept in ``looked``) and its locked test still hold
 
 MAXC = 24
 """Contacts a grain can hold in the step's buffers."""
@@ -463,23 +467,60 @@ def _edge(i, u0, direction, pos, vel, radius, vol, area, prm, fac, mk, nrm, k, l
 
 
 @jit
+def recall_contacts(i, x, r, pos, radius, prm, looked, idx, nrm, dinv):
+    """The contacts resting grain ``i`` (centre ``x``, radius ``r``) had when
+    last looked at (``looked[i]``), with their normals and ``1/(r + r_j)``
+    computed as :func:`resting_contacts` does; returns their number."""
+    k = looked[i, 1]
+    for p in range(k):
+        j = looked[i, 2 + p]
+        idx[p] = j
+        if j == FLOOR:
+            nrm[p, 0] = 0.0
+            nrm[p, 1] = 0.0
+            nrm[p, 2] = 1.0
+            dinv[p] = 0.0
+            continue
+        dx = min_image(x[0] - pos[j, 0], prm.length)
+        dy = min_image(x[1] - pos[j, 1], prm.width)
+        dz = x[2] - pos[j, 2]
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        nrm[p, 0] = dx / dist
+        nrm[p, 1] = dy / dist
+        nrm[p, 2] = dz / dist
+        dinv[p] = 1.0 / (r + radius[j])
+    return k
+
+
+@jit
 def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes, useries,
                   zeta, area, prm, slack, scr, valid, u_lo, u_hi, makers, ratios, stats,
-                  step, last_eval):
+                  step, looked):
     """Classify resting grain ``i`` afresh at time ``t``: 5 if locked, else
     4; refresh its cached verdict (thresholds when every wake maker rests).
     Returns ``(holds, k)``: whether its contacts hold it now and how many
     contacts it has (-1 on overflow); the contacts stay in the scratch.
-    ``step`` is the current step number; ``last_eval`` (N,) int64 records
-    when each grain was last evaluated."""
+    ``step`` is the current step number; ``looked`` records when each grain
+    was last evaluated and the contacts it had; a grain whose shading alone
+    changed since (``WAKE``) keeps those contacts and its locked test."""
     cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
     stats[STAT_REST_EVALS] += 1
     x = pos[i]
     r = radius[i]
-    k = resting_contacts(i, x, r, pos, vel, radius, state, fixed, head, nxt, dims, sizes, prm, slack,
-                         cand, idx, nrm, dinv, True)
-    if k < 0:
-        return True, -1
+    recalled = valid[i] == WAKE and not prm.direct
+    if recalled:
+        k = recall_contacts(i, x, r, pos, radius, prm, looked, idx, nrm, dinv)
+        if state[i] == 5:
+            valid[i] = CACHED
+            return True, k
+    else:
+        k = resting_contacts(i, x, r, pos, vel, radius, state, fixed, head, nxt, dims, sizes, prm,
+                             slack, cand, idx, nrm, dinv, True)
+        if k < 0:
+            return True, -1
+        looked[i, 1] = k
+        for p in range(k):
+            looked[i, 2 + p] = idx[p]
     # a slowly moving neighbour carries it: the verdict holds for this step only
     carried = False
     for p in range(k):
@@ -487,7 +528,7 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
         if j != FLOOR and state[j] < 4 and not fixed[j]:
             carried = True
     lam = np.empty(MAXC)
-    if is_locked(nrm, k):
+    if not recalled and is_locked(nrm, k):  # (a recalled grain kept its state 4)
         state[i] = 5
         valid[i] = UNCACHED if carried else CACHED
         return True, k
@@ -517,8 +558,8 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     # Thresholds cost some hundred verdicts; a grain looked at in the
     # previous step and disturbed again since (a neighbour keeps moving) is
     # cheaper looked at again than cached.
-    recent = step - last_eval[i] <= 1 and valid[i] == STALE
-    last_eval[i] = step
+    recent = step - looked[i, 0] <= 1 and (valid[i] == STALE or valid[i] == WAKE)
+    looked[i, 0] = step
     if prm.direct or moving_maker or carried or not holds or recent:
         valid[i] = UNCACHED
     else:
@@ -590,12 +631,12 @@ def invalidate_below(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, s
     code = buried_code(i)
     for p in range(m):
         j = cand[p]
-        if j == i or valid[j] == STALE or state[j] < 4:
+        if j == i or valid[j] == STALE or valid[j] == WAKE or state[j] < 4:
             continue
         for s in range(zeta.shape[0]):
             if makers[j, s] == code or (not is_buried(makers[j, s])
                                         and _covers(i, j, zeta[s], pos, radius, prm)):
-                valid[j] = STALE
+                valid[j] = WAKE
                 break
 
 
@@ -622,7 +663,7 @@ def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, sl
         return
     for p in range(m):
         j = cand[p]
-        if j == i or valid[j] == STALE or state[j] != 4:
+        if j == i or valid[j] == STALE or valid[j] == WAKE or state[j] != 4:
             continue
         dy = min_image(pos[i, 1] - pos[j, 1], prm.width)
         if abs(dy) >= r + slack:
@@ -630,7 +671,7 @@ def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, sl
             # was looked at (had i made j's wake since, j would be stale)
             continue
         if _holds(makers[j], zeta.shape[0], i):
-            valid[j] = STALE
+            valid[j] = WAKE
             continue
         if dy * dy >= r * r:
             continue  # i shades none of j's slices
@@ -641,7 +682,7 @@ def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, sl
             q, _l, _h = section_ratio(xface, pos[j, 2] + rj * zeta[s], i, hw, pos, prm.length,
                                       prm.wake_search)
             if q < ratios[j, s]:
-                valid[j] = STALE
+                valid[j] = WAKE
                 break
 
 
@@ -1195,8 +1236,16 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                         support_normal(pos[j_col], rj, sj[s], pos, radius, prm.length,
                                        prm.width, nj, s)
                     remove_normal_velocity(vj, nj, kj)
+                slow_before = (vel[j_col, 0] ** 2 + vel[j_col, 1] ** 2 + vel[j_col, 2] ** 2
+                               < prm.rest_speed * prm.rest_speed)
                 for q in range(3):
                     vel[j_col, q] = vj[q]
+                if slow_before or (vj[0] ** 2 + vj[1] ** 2 + vj[2] ** 2
+                                   < prm.rest_speed * prm.rest_speed):
+                    # j may have stopped or started carrying the resting
+                    # grains it touches (resting_contacts takes slow grains)
+                    invalidate_around(pos[j_col], rj, pos, radius, state, head, nxt, dims, sizes,
+                                      prm, slack, valid, cand)
                 if not _holds(partners, n_partners, j_col) and n_partners < 4:
                     partners[n_partners] = j_col
                     n_partners += 1
@@ -1329,7 +1378,7 @@ def _slack(vel, state, fixed, prm):
 @jit
 def rest_step(i, t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u_hi, makers, ratios,
               head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats, step,
-              last_eval):
+              looked):
     """Resting grain ``i`` at the step that begins at ``t``: True if it
     begins to move (then it is already on its supports, to be advanced)."""
     if valid[i] == CACHED and not prm.direct:
@@ -1340,7 +1389,7 @@ def rest_step(i, t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u_hi,
             return False
     holds, kt = evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims,
                               sizes, useries, zeta, area, prm, slack, scr, valid, u_lo, u_hi,
-                              makers, ratios, stats, step, last_eval)
+                              makers, ratios, stats, step, looked)
     if holds or kt < 0:
         return False
     u = local_velocity(pos[i], t, useries, prm)
@@ -1352,13 +1401,13 @@ def rest_step(i, t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u_hi,
 @jit
 def step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi, makers,
                ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, crossing,
-               stats, step, last_eval):
+               stats, step, looked):
     """Grain ``i`` through the step that begins at ``t``."""
     if state[i] >= 4:
         c0 = cycles()
         starts = rest_step(i, t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u_hi,
                            makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm,
-                           slack, scr, stats, step, last_eval)
+                           slack, scr, stats, step, looked)
         stats[PHASE_REST] += cycles() - c0
         if not starts:
             return
@@ -1371,7 +1420,7 @@ def step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, 
 @jit
 def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi,
               makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm, crossing, stats,
-              last_eval):
+              looked):
     """Advance ``nsteps`` steps from step number ``step0`` (t = step0 dt).
     Returns ``(steps_done, code)``; code ``GRID_OVERFLOW`` asks Python for a
     taller cell grid before going on."""
@@ -1389,7 +1438,7 @@ def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid
                 continue
             step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi,
                        makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
-                       scr, crossing, stats, step0 + s, last_eval)
+                       scr, crossing, stats, step0 + s, looked)
         stats[STAT_STEPS] += 1
     return nsteps, OK
 
@@ -1397,7 +1446,7 @@ def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid
 @jit
 def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u_hi, makers,
                      ratios, head, nxt, dims, sizes, useries, zeta, area, prm, stats, step,
-                     last_eval):
+                     looked):
     """States at t = 0 without moving anything: grains with a velocity are
     moving (on the supports they touch), the rest are tested as resting
     grains (and start moving if their contacts cannot hold them)."""
@@ -1424,7 +1473,7 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
         if state[i] >= 4:
             holds, kt = evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims,
                                       sizes, useries, zeta, area, prm, slack, scr, valid, u_lo,
-                                      u_hi, makers, ratios, stats, step, last_eval)
+                                      u_hi, makers, ratios, stats, step, looked)
             if not holds and kt >= 0:
                 u = local_velocity(pos[i], t, useries, prm)
                 begin_motion(i, u, kt, pos, vel, radius, vol, state, sup, valid, makers, ratios,

@@ -76,7 +76,8 @@ class Simulation:
         self.makers = np.full((n, ns), -1, dtype=np.int64)
         self.ratios = np.full((n, ns), np.inf)
         self.stats = np.zeros(engine.N_COUNTERS, dtype=np.int64)  # event counters, then phase cycles
-        self.last_eval = np.full(n, -10, dtype=np.int64)
+        # when each resting grain was last looked at, and its contacts then
+        self.looked = np.full((n, 2 + engine.MAXC), -10, dtype=np.int64)
         self.crossing = np.zeros(1)
         self.ur2_sum = np.zeros(n)
         self.u02_sum = np.zeros(n)
@@ -119,7 +120,7 @@ class Simulation:
                 self.time, self.pos, self.vel, self.radius, self.vol, self.state, self.fixed,
                 self.sup, self.valid, self.u_lo, self.u_hi, self.makers, self.ratios, g.head,
                 g.nxt, g.dims, g.sizes, self.forcing.u, self.zeta, self.area, self.prm, self.stats,
-                self.step, self.last_eval)
+                self.step, self.looked)
             if code == engine.OK:
                 return
             self._grid(float(self.pos[:, 2].max()))
@@ -133,7 +134,7 @@ class Simulation:
                 left, self.step, self.pos, self.vel, self.radius, self.vol, self.state,
                 self.fixed, self.sup, self.xu, self.valid, self.u_lo, self.u_hi, self.makers,
                 self.ratios, g.head, g.nxt, g.dims, g.sizes, self.forcing.u, self.zeta, self.area,
-                self.prm, self.crossing, self.stats, self.last_eval)
+                self.prm, self.crossing, self.stats, self.looked)
             self.step += done
             left -= done
             if code == engine.GRID_OVERFLOW:

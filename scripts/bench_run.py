@@ -57,7 +57,7 @@ def measure(sets, stretch, repeats, warmup):
     sim.advance(int(round(warmup / sim.dt)))
     sim.sample_hiding()  # compiles the per-frame kernels outside the timed stretches
     frame_contacts(sim)
-    rates, moving = [], []
+    rates, moving, stopped = [], [], []
     stats0 = sim.stats_dict()
     phases0 = sim.phase_cycles()
     engine_cycles = 0
@@ -76,6 +76,8 @@ def measure(sets, stretch, repeats, warmup):
             sim.sample_hiding()  # what `bedsim run` does at every output frame
             frame_contacts(sim)
             t2 = time.perf_counter()
+            moving_now = sim.state < 4
+            stopped.append(int((moving_now & ~sim.vel.any(axis=1)).sum()) / max(int(moving_now.sum()), 1))
             engine_wall += t1 - t0
             frame_wall += t2 - t1
             wall += t2 - t0
@@ -90,7 +92,7 @@ def measure(sets, stretch, repeats, warmup):
     return dict(n=len(sim.radius), tau=shields(case, forcing, d50), rate=statistics.median(rates),
                 rates=rates, moving=float(np.mean(moving)), counts=counts, shares=shares,
                 grain_steps=statistics.median(rates) / sim.dt * len(sim.radius),
-                fixed=int(grains.fixed.sum()), wall=total)
+                fixed=int(grains.fixed.sum()), wall=total, stopped=float(np.mean(stopped)))
 
 
 def whole_run(sets=()):
@@ -140,12 +142,15 @@ def main():
         "shared noisy machine. The target asks for 5 simulated seconds: the stretches are short "
         "so that `make bench` stays quick; `--full` adds one whole 5 s run of each bed.",
         "",
-        "| bed | grains (fixed) | simulated s / wall s | grain-steps / s | mean fraction moving |",
-        "|---|---:|---:|---:|---:|",
+        "| bed | grains (fixed) | simulated s / wall s | grain-steps / s | mean fraction moving "
+        "| of them stopped in place |",
+        "|---|---:|---:|---:|---:|---:|",
     ]
     for name, r in (("paper size", base), ("3x deeper", deep)):
         lines.append(f"| {name} | {r['n']} ({r['fixed']}) | {r['rate']:.4f} | {r['grain_steps']:.3g} "
-                     f"| {r['moving']:.3f} |")
+                     f"| {r['moving']:.3f} | {r['stopped']:.3f} |")
+    lines += ["", "`stopped in place`: moving grains at zero speed at the output frames, jammed "
+              "grains that could not rest (README, Decisions: Jams); they count as moving."]
     if full is not None:
         (wall, sim_s), (wall_deep, _) = full
         lines += ["", f"One whole `bedsim run` of each bed ({sim_s:g} simulated s, frames every "

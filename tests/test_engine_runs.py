@@ -28,6 +28,36 @@ def overlaps(sim):
     return -gap.min() if len(gap) else 0.0
 
 
+def test_ambiguous_support_choices_and_jams_die_out_in_still_water():
+    # PHYSICS.md 2: near a climbing threshold no support set may be consistent
+    # (M_t != M_n); the tie-break must not chatter indefinitely. Under strong
+    # forcing such choices and the jams they lead to are frequent; once the
+    # flow stops, every grain must come to rest and both must stop.
+    from bedsim.case import case_from_text
+    from bedsim.forcing import make_forcing
+    from bedsim.simulation import Grains, Simulation
+
+    sim = sim_from_case_text(STRONG)
+    sim.advance(2000)
+    assert (sim.state <= 3).sum() >= 50
+    case = case_from_text(STRONG.replace(
+        "forcing: {kind: synthetic, mean: 1.0, intensity: 0.29, integral_time: 0.05}",
+        "forcing: {kind: constant, mean: 0.0}"))
+    still = Simulation(case, Grains(sim.pos, sim.vel, 2 * sim.radius, sim.fixed),
+                       make_forcing(case), sim.d50)
+    still.classify()
+    still.advance(1000)
+    during = still.stats_dict()
+    assert during["ambiguous_contact_sets"] > 100 and during["jams"] > 100
+    still.advance(9000)  # 1 s of still water in all
+    assert (still.state >= 4).all()
+    before = still.stats_dict()
+    still.advance(1000)
+    after = still.stats_dict()
+    for key in ("ambiguous_contact_sets", "jams", "event_cap_hits", "moving_grain_steps"):
+        assert after[key] == before[key]
+
+
 @pytest.mark.parametrize("dt", [1.0e-3, 2.0e-3])
 def test_paper_bed_at_large_steps_keeps_grains_apart(dt):
     # The shipped paper-size bed under its turbulent forcing at 10 and 20 times
