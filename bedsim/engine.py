@@ -775,6 +775,48 @@ def _push_out(x, r, overlap, n_c, sups, k, pos, radius, prm):
 
 
 @jit
+def _exact_contact(i, j, x0, v0, t, s_col, sups, k, wc, nwc, pos, vel, radius, vol, useries,
+                   zeta, area, prm, scr, xs, vs, x1, v1, lam):
+    """The state at the contact with ``j`` located at ``s_col`` [s] on the
+    leg's dense output, computed exactly (an RK4 step of that length) into
+    ``(x1, v1)``. Where the exact state overlaps ``j`` (the dense output
+    misses it by O(dt^4): micrometres at dt = 2 ms for a grain starting
+    from rest), the contact is located again on exact states, by bisection
+    in ``(0, s_col)``, to a gap in ``[0, tol)``, so that no push-out along
+    the new normal can drive the grain into a third one. Returns the
+    contact time."""
+    _path_point(i, x0, v0, t, s_col, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta,
+                area, prm, scr, x1, v1, lam)
+    r = radius[i]
+    if _gap(x1, r, j, pos, radius, prm) >= 0.0:
+        return s_col
+    lo = 0.0
+    hi = s_col
+    s = s_col
+    for _it in range(60):
+        s = 0.5 * (lo + hi)
+        _path_point(i, x0, v0, t, s, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta,
+                    area, prm, scr, xs, vs, lam)
+        g = _gap(xs, r, j, pos, radius, prm)
+        if g < 0.0:
+            hi = s
+            continue
+        lo = s
+        for q in range(3):
+            x1[q] = xs[q]
+            v1[q] = vs[q]
+        if g < prm.tol or hi - lo < 1e-13 * prm.dt:
+            return s
+    # not bracketed to the tolerance (it cannot happen while the leg starts
+    # outside j): keep the state at lo, outside j
+    if lo == 0.0:
+        for q in range(3):
+            x1[q] = x0[q]
+            v1[q] = v0[q]
+    return lo
+
+
+@jit
 def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, vel, radius,
                        vol, state, fixed, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
                        scr, xs, vs, lam):
@@ -807,6 +849,9 @@ def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, ve
     best_j = NONE
     if m < 0:
         return best_s, best_j
+    touching = np.empty(8, dtype=np.int64)
+    touch_uu = np.empty(8)
+    n_touch = 0
     for p in range(m):
         j = cand[p]
         if j == i:
@@ -829,8 +874,13 @@ def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, ve
             # Touching already: a contact, not a new collision. The choice of
             # supports keeps the grain from accelerating into it; only a
             # penetration beyond the tolerance (round-off, curvature) is an
-            # impact, resolved at once.
-            if _gap(x_end, r, j, pos, radius, prm) < -prm.tol:
+            # impact, resolved at once. Tested after the loop, over the
+            # window that the earliest new contact leaves.
+            if n_touch < touching.shape[0]:
+                touching[n_touch] = j
+                touch_uu[n_touch] = uu
+                n_touch += 1
+            elif _gap(x_end, r, j, pos, radius, prm) < -prm.tol:
                 best_s = 0.0
                 best_j = j
             continue
@@ -856,9 +906,32 @@ def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, ve
         if sj < best_s:
             best_s = sj
             best_j = j
+    # a touching contact penetrated beyond the tolerance where the window
+    # ends (where the next leg starts) or at the chord's closest approach
+    s_hi = min(hs, best_s)
+    for p in range(n_touch):
+        if best_s == 0.0:
+            break
+        j = touching[p]
+        if s_hi == hs:
+            g = _gap(x_end, r, j, pos, radius, prm)
+        else:
+            hermite(x0, v0, x_end, v_end, hs, s_hi, xs)
+            g = _gap(xs, r, j, pos, radius, prm)
+        if g >= -prm.tol and 0.0 < touch_uu[p] * hs < s_hi:
+            hermite(x0, v0, x_end, v_end, hs, touch_uu[p] * hs, xs)
+            g = _gap(xs, r, j, pos, radius, prm)
+        if g < -prm.tol:
+            best_s = 0.0
+            best_j = j
     if not _holds(sups, k, FLOOR) and x_end[2] - r < 0.0:
         if x0[2] - r < prm.tol:
-            sf = 0.0 if x_end[2] - r < -prm.tol else np.inf
+            if s_hi == hs:
+                zf = x_end[2]
+            else:
+                hermite(x0, v0, x_end, v_end, hs, s_hi, xs)
+                zf = xs[2]
+            sf = 0.0 if zf - r < -prm.tol else np.inf
         else:
             sf = _locate_contact(i, FLOOR, x0, v0, x_end, v_end, hs, hs, pos, radius, prm, xs)
         if sf < best_s:
@@ -1162,8 +1235,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 forced = j_col  # a slow grain: the next supports must hold it
             last_zero = j_col if s_col == 0.0 else NONE
             if s_col > 0.0:
-                _path_point(i, x0, v0, tt, s_col, sups, k, wc, nwc, pos, vel, radius, vol, useries,
-                            zeta, area, prm, scr, x1, v1, lam)
+                s_col = _exact_contact(i, j_col, x0, v0, tt, s_col, sups, k, wc, nwc, pos, vel,
+                                       radius, vol, useries, zeta, area, prm, scr, xs, vs, x1, v1,
+                                       lam)
             else:
                 for q in range(3):
                     x1[q] = x0[q]

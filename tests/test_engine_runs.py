@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from bedsim.drag import terminal_velocity
+from bedsim.forcing import make_forcing
 
 from .enginekit import particles, sim_from_case_text, sim_from_yaml
 from .oracles import touching_pairs
@@ -58,24 +59,42 @@ def test_ambiguous_support_choices_and_jams_die_out_in_still_water():
         assert after[key] == before[key]
 
 
-@pytest.mark.parametrize("dt", [1.0e-3, 2.0e-3])
-def test_paper_bed_at_large_steps_keeps_grains_apart(dt):
-    # The shipped paper-size bed under its turbulent forcing at 10 and 20 times
-    # its step: grains cover tens of micrometres per step and meet several
-    # others in one. Before the collision search tested each candidate only
-    # before the earliest contact found, a grain went 3 um into a neighbour
-    # here at 1 ms; before the push-out kept to the supports' tangent plane,
-    # one went 20 nm into its support at 2 ms.
+@pytest.mark.parametrize("seed, duration", [(1, 0.6), (2, 3.0)])
+def test_paper_bed_at_a_large_step_keeps_grains_apart(seed, duration):
+    # The shipped paper-size bed under its turbulent forcing (sampled at
+    # 1e-4 s, as in scripts/bench_dt.py) at 20 times its step, dt = 2 ms:
+    # grains cover tens of micrometres per step and meet several others in
+    # one. Two bugs put a grain deeper than 10 tolerances into another here
+    # (seed 2 at 2.9 s: the first; seed 1 at 0.3 s: the second, once the
+    # first was mended); a third is the hard case of two grains hit within
+    # one step (test_engine_hard.py):
+    # - the exact state at a contact located on the dense output overlapped
+    #   the contact by up to 2 um, and the push-out drove it into a third;
+    # - a touching contact was tested for penetration only at the leg's end,
+    #   not where the next leg starts (18 nm);
+    # - the collision search kept the first candidate the cells gave when the
+    #   leg's end overlapped two grains (3 um at dt = 1 ms).
+    # The bound is 10 tolerances, not the 2 of the strong-forcing run at the
+    # shipped dt below: a touching contact may still be penetrated by up to a
+    # tolerance per leg, and where several legs end in a stop at this step
+    # up to 4 tolerances (4 nm) remain. The bugs above gave 18 to 885.
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "configs" / "paper_mixed.yaml").read_text()
-    sim = sim_from_case_text(text, sets=[f"time.dt={dt}"])
-    tol = sim.case.collisions.tolerance
-    for _ in range(5):
-        sim.advance(int(round(0.02 / dt)))
+    from bedsim.case import load_case
+    from bedsim.run import initial_grains
+    from bedsim.simulation import Simulation
+
+    case = load_case(Path(__file__).resolve().parents[1] / "configs" / "paper_mixed.yaml",
+                     ["time.dt=2e-3", f"seed={seed}"])
+    grains, d50, _ = initial_grains(case)
+    sim = Simulation(case, grains, make_forcing(case, sample_dt=1.0e-4), d50)
+    sim.classify()
+    tol = case.collisions.tolerance
+    for _ in range(int(round(duration / 0.02))):
+        sim.advance(10)
         assert np.isfinite(sim.pos).all() and np.isfinite(sim.vel).all()
-        assert overlaps(sim) < 2 * tol
-        assert (sim.pos[:, 2] - sim.radius > -2 * tol).all()
+        assert overlaps(sim) < 10 * tol
+        assert (sim.pos[:, 2] - sim.radius > -10 * tol).all()
     assert (sim.state <= 3).sum() >= 20  # the forcing moves grains
 
 
