@@ -3,7 +3,7 @@
 #   make test   run the test suite
 #   make bench  write the benchmark reports under benchmarks/
 #   make bench-dt  speed against error of the time step (benchmarks/dt.md;
-#               about 30 minutes on one core)
+#               about 25 minutes on one core)
 #   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
 #               still water, tilt tests before and after, analysis into
 #               docs/figures/paper_mixed, and the tilt test of a dynamically

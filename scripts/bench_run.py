@@ -46,9 +46,11 @@ from bedsim.simulation import Simulation  # noqa: E402
 from report import write_report  # noqa: E402  (scripts/report.py)
 
 
-def measure(sets, stretch, repeats, warmup):
+def measure(sets, stretch, repeats, warmup, sample_dt=None):
+    """Timed stretches of the paper case with ``--set`` overrides ``sets``;
+    ``sample_dt`` [s] spaces the forcing samples (default the case's dt)."""
     case = load_case(ROOT / "configs" / "paper_mixed.yaml", sets)
-    forcing = make_forcing(case)
+    forcing = make_forcing(case, sample_dt)
     grains, d50, _ = initial_grains(case)
     sim = Simulation(case, grains, forcing, d50)
     sim.classify()
@@ -124,11 +126,18 @@ def main():
     ap.add_argument("--full", action="store_true",
                     help="also time one whole `bedsim run` of each bed (5 simulated s; "
                          "about 5 and 7 minutes)")
+    ap.add_argument("--dts", default="1e-3,2e-3",
+                    help="larger time steps [s], comma-separated, timed on the paper bed over the "
+                         "same simulated stretches and forcing series (empty: none)")
     args = ap.parse_args()
     full = (whole_run(), whole_run(["bed.count=3300"])) if args.full else None
     base = measure([], args.stretch, args.repeats, args.warmup)
     deep = measure(["bed.count=3300"], args.stretch, args.repeats, args.warmup)
     ratio = base["rate"] / deep["rate"]
+    case_dt = load_case(ROOT / "configs" / "paper_mixed.yaml").time.dt
+    larger = [(float(d), measure([f"time.dt={d}"], args.stretch, args.repeats, args.warmup,
+                                 sample_dt=case_dt))
+              for d in args.dts.split(",") if d.strip()]
     target = 0.2
     lines = [
         "# `bedsim run` benchmark (paper-size mixed bed)", "",
@@ -136,7 +145,7 @@ def main():
         f"- Machine: {platform.platform()}, {os.cpu_count()} logical CPUs, Python "
         f"{platform.python_version()}, numpy {np.__version__}",
         f"- Case: configs/paper_mixed.yaml (synthetic forcing, intensity 0.29, integral time 0.1 s), "
-        f"tau* = {base['tau']:.3f}; dt = 1e-4 s",
+        f"tau* = {base['tau']:.3f}; dt = {case_dt:g} s",
         f"- Timing: median of {args.repeats} stretches of {args.stretch} s simulated each, after "
         f"{args.warmup} s of warm-up (compilation and the start-up transient), single thread, "
         "shared noisy machine. The target asks for 5 simulated seconds: the stretches are short "
@@ -160,10 +169,32 @@ def main():
                   f"({wall_deep / wall:.2f}x)."]
     lines += [
         "",
-        f"Target: at least {target} simulated s per wall s: **{'PASS' if base['rate'] >= target else 'FAIL'}** "
-        f"({base['rate']:.4f}).",
+        f"Target: at least {target} simulated s per wall s at the case's dt = {case_dt:g} s: "
+        f"**{'PASS' if base['rate'] >= target else 'FAIL'}** ({base['rate']:.4f}).",
         f"Cost when only the buried layers grow (3x deeper bed, same box): {ratio:.2f}x slower; "
         f"target within 1.5x: **{'PASS' if ratio <= 1.5 else 'FAIL'}**.",
+    ]
+    if larger:
+        lines += [
+            "",
+            "The same stretches of the paper bed at larger time steps (`--set time.dt=...`; the "
+            f"forcing still sampled every {case_dt:g} s, so the series is the same). What the "
+            "larger step costs in accuracy (flux, grains moving, overlaps, jams, against "
+            f"dt = {case_dt:g} s and against the chaotic divergence of two runs) is measured by "
+            "`make bench-dt` in benchmarks/dt.md.",
+            "",
+            "| dt [s] | simulated s / wall s | speed-up | mean fraction moving | ms per step "
+            f"| target {target} |",
+            "|---:|---:|---:|---:|---:|---|",
+            f"| {case_dt:g} | {base['rate']:.4f} | 1.0x | {base['moving']:.3f} | "
+            f"{1e3 * base['wall'] / base['counts']['steps']:.3g} | "
+            f"{'PASS' if base['rate'] >= target else 'FAIL'} |",
+        ]
+        for d, r in larger:
+            lines.append(f"| {d:g} | {r['rate']:.4f} | {r['rate'] / base['rate']:.1f}x | "
+                         f"{r['moving']:.3f} | {1e3 * r['wall'] / r['counts']['steps']:.3g} | "
+                         f"{'PASS' if r['rate'] >= target else 'FAIL'} |")
+    lines += [
         "",
         "Share of the wall time per phase (indented rows are parts of the row above them; "
         "the rest of the moving-grain time is coming to rest, impacts and cache invalidation).",
