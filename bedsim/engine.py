@@ -714,6 +714,29 @@ def _gap(x, r, j, pos, radius, prm):
 
 
 @jit
+def deepens_overlap(i, x_new, x_old, pos, radius, head, nxt, dims, sizes, prm, slack, cand):
+    """Would moving grain ``i`` from ``x_old`` to ``x_new`` leave it deeper
+    than ``collisions.tolerance`` [m] in another grain or the floor, and
+    deeper than it was at ``x_old``? The events of a step each keep their own
+    contact, but a projection onto new supports or a push-out out of one
+    contact moves the grain along a direction no other touching contact was
+    asked about; in a grain wedged by four contacts that motion goes into a
+    third one (nanometres per step, which repeated starts and stops add up)."""
+    r = radius[i]
+    reach = r + prm.r_max + prm.tol + slack
+    m = gather(x_new[0], x_new[1], reach, x_new[2] - reach, x_new[2] + reach, head, nxt, dims,
+               sizes, cand)
+    for p in range(max(m, 0)):
+        j = cand[p]
+        if j == i:
+            continue
+        g_new = _gap(x_new, r, j, pos, radius, prm)
+        if g_new < -prm.tol and g_new < _gap(x_old, r, j, pos, radius, prm):
+            return True
+    return x_new[2] - r < -prm.tol and x_new[2] < x_old[2]
+
+
+@jit
 def hermite(x0, v0, x1, v1, h, s, out):
     """Cubic Hermite dense output of a leg: the position [m] a time ``s`` into
     a leg of duration ``h`` that runs from (x0, v0) to (x1, v1). Its error is
@@ -1277,6 +1300,13 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                         grain_force(i, x0, np.zeros(3), tt, wc, nwc, pos, vel, radius, vol,
                                     useries, zeta, area, prm, fac, mk, rt, force)
                         if _load_is_balanced(force, nrm, kt, lam):
+                            if deepens_overlap(i, x0, pos[i], pos, radius, head, nxt, dims,
+                                               sizes, prm, slack, cand):
+                                stats[STAT_JAMS] += 1
+                                _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup,
+                                               valid, makers, ratios, head, nxt, dims, sizes,
+                                               useries, zeta, area, prm, slack, scr, stats)
+                                return
                             for q in range(3):
                                 pos[i, q] = x0[q]
                             _wrap_and_count(i, x_start, pos, xu, vol, prm, crossing)
@@ -1370,6 +1400,13 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                        head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
         return
     c0 = cycles()
+    if deepens_overlap(i, x0, pos[i], pos, radius, head, nxt, dims, sizes, prm, slack, cand):
+        # a jam as above: where the step began it overlapped nothing new
+        stats[STAT_JAMS] += 1
+        _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
+                       head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
+        stats[PHASE_SETTLE] += cycles() - c0
+        return
     _finish_step(i, t, x_start, x0, v0, sups, k, pos, vel, radius, vol, state, fixed, sup,
                  xu, valid, makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm,
                  slack, scr, crossing, stats)

@@ -136,3 +136,31 @@ def test_the_nearer_of_two_grains_hit_within_one_step_is_hit_first(sign):
     assert (sim.pos[2, 0] - 0.1) * sign < 0.5e-3  # it never went past where it touched N
     for j in (0, 1):
         assert np.linalg.norm(sim.pos[2] - sim.pos[j]) - D > -1e-9
+
+
+def test_a_move_that_would_end_deeper_in_a_neighbour_is_found():
+    # The last guard of a step (engine.deepens_overlap): a move that leaves
+    # the grain deeper than the tolerance in another grain or the floor, and
+    # deeper than where it began, is refused; overlaps within the tolerance,
+    # or shallower than at the start, are not.
+    from bedsim import engine
+
+    sim = sim_from_yaml(BOX + particles(dict(x=0.1, y=0.025, z=D / 2, diameter=D, fixed="true"),
+                                        dict(x=0.1 + D, y=0.025, z=D / 2, diameter=D)))
+    g = sim.filled_grid()
+    tol = sim.case.collisions.tolerance
+    cand = np.empty(64, dtype=np.int64)
+    start = sim.pos[1].copy()
+
+    def deeper(x_new, x_old=start):
+        return engine.deepens_overlap(1, np.array(x_new, float), np.array(x_old, float), sim.pos,
+                                      sim.radius, g.head, g.nxt, g.dims, g.sizes, sim.prm, 0.0,
+                                      cand)
+
+    towards = start - np.array([1.0, 0.0, 0.0])
+    assert deeper(start + 2 * tol * (towards - start))  # 2 tol into grain 0
+    assert not deeper(start + 0.5 * tol * (towards - start))  # within the tolerance
+    into = start + 3 * tol * (towards - start)
+    assert not deeper(start + 2 * tol * (towards - start), x_old=into)  # out of a deeper overlap
+    assert deeper(start - np.array([0.0, 0.0, 2 * tol]))  # into the floor
+    assert not deeper(start + np.array([0.0, 0.0, 1e-4]))  # away from both

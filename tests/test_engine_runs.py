@@ -50,7 +50,10 @@ def test_ambiguous_support_choices_and_jams_die_out_in_still_water():
     still.advance(1000)
     during = still.stats_dict()
     assert during["ambiguous_contact_sets"] > 100 and during["jams"] > 100
-    still.advance(9000)  # 1 s of still water in all
+    # 2 s of still water in all: a grain left rolling alone on the bare floor
+    # slows only by its own drag (e-folding time about 1 s at 1 mm/s), and
+    # one left at 1.3 mm/s took 1.4 s to fall below engine.rest_speed
+    still.advance(19000)
     assert (still.state >= 4).all()
     before = still.stats_dict()
     still.advance(1000)
@@ -59,25 +62,24 @@ def test_ambiguous_support_choices_and_jams_die_out_in_still_water():
         assert after[key] == before[key]
 
 
-@pytest.mark.parametrize("seed, duration", [(1, 0.6), (2, 3.0)])
-def test_paper_bed_at_a_large_step_keeps_grains_apart(seed, duration):
+@pytest.mark.parametrize("dt, seed, duration", [(1e-4, 3, 0.6), (2e-3, 1, 0.6), (2e-3, 2, 3.0)])
+def test_paper_bed_keeps_grains_apart(dt, seed, duration):
     # The shipped paper-size bed under its turbulent forcing (sampled at
-    # 1e-4 s, as in scripts/bench_dt.py) at 20 times its step, dt = 2 ms:
-    # grains cover tens of micrometres per step and meet several others in
-    # one. Two bugs put a grain deeper than 10 tolerances into another here
-    # (seed 2 at 2.9 s: the first; seed 1 at 0.3 s: the second, once the
-    # first was mended); a third is the hard case of two grains hit within
-    # one step (test_engine_hard.py):
+    # 1e-4 s, as in scripts/bench_dt.py), at its own step and at 20 times it
+    # (dt = 2 ms: grains cover tens of micrometres per step and meet several
+    # others in one). Four bugs put a grain deeper than the tolerance into
+    # another here:
     # - the exact state at a contact located on the dense output overlapped
-    #   the contact by up to 2 um, and the push-out drove it into a third;
+    #   the contact by up to 2 um, and the push-out drove it into a third
+    #   (2 ms, seed 2 at 2.9 s);
     # - a touching contact was tested for penetration only at the leg's end,
-    #   not where the next leg starts (18 nm);
+    #   not where the next leg starts (2 ms, seed 1 at 0.3 s: 18 nm);
     # - the collision search kept the first candidate the cells gave when the
-    #   leg's end overlapped two grains (3 um at dt = 1 ms).
-    # The bound is 10 tolerances, not the 2 of the strong-forcing run at the
-    # shipped dt below: a touching contact may still be penetrated by up to a
-    # tolerance per leg, and where several legs end in a stop at this step
-    # up to 4 tolerances (4 nm) remain. The bugs above gave 18 to 885.
+    #   leg's end overlapped two grains (3 um at 1 ms; test_engine_hard.py);
+    # - a grain wedged by four contacts was projected onto new supports, or
+    #   pushed out of one contact, into a third that no event asked about
+    #   (0.1 ms, seed 3 at 0.51 s: 2.6 nm, and 56 nm by 2.6 s as repeated
+    #   starts and stops added up).
     from pathlib import Path
 
     from bedsim.case import load_case
@@ -85,16 +87,16 @@ def test_paper_bed_at_a_large_step_keeps_grains_apart(seed, duration):
     from bedsim.simulation import Simulation
 
     case = load_case(Path(__file__).resolve().parents[1] / "configs" / "paper_mixed.yaml",
-                     ["time.dt=2e-3", f"seed={seed}"])
+                     [f"time.dt={dt}", f"seed={seed}"])
     grains, d50, _ = initial_grains(case)
     sim = Simulation(case, grains, make_forcing(case, sample_dt=1.0e-4), d50)
     sim.classify()
     tol = case.collisions.tolerance
-    for _ in range(int(round(duration / 0.02))):
-        sim.advance(10)
+    for _ in range(int(round(duration / dt))):  # every step: an overlap may not last
+        sim.advance(1)
         assert np.isfinite(sim.pos).all() and np.isfinite(sim.vel).all()
-        assert overlaps(sim) < 10 * tol
-        assert (sim.pos[:, 2] - sim.radius > -10 * tol).all()
+        assert overlaps(sim) < 2 * tol
+        assert (sim.pos[:, 2] - sim.radius > -2 * tol).all()
     assert (sim.state <= 3).sum() >= 20  # the forcing moves grains
 
 
