@@ -7,7 +7,7 @@
 #   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
 #               still water, tilt tests before and after, analysis into
 #               docs/figures/paper_mixed, and the tilt test of a dynamically
-#               built bed (about 7 minutes on one core)
+#               built bed (about 6 minutes on one core)
 
 PYTHON ?= python3
 VENV   ?= .venv
