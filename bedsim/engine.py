@@ -815,7 +815,6 @@ def _exact_contact(i, j, x0, v0, t, s_col, sups, k, wc, nwc, pos, vel, radius, v
         return s_col
     lo = 0.0
     hi = s_col
-    s = s_col
     for _it in range(60):
         s = 0.5 * (lo + hi)
         _path_point(i, x0, v0, t, s, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta,
@@ -932,15 +931,15 @@ def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, ve
     # a touching contact penetrated beyond the tolerance where the window
     # ends (where the next leg starts) or at the chord's closest approach
     s_hi = min(hs, best_s)
+    x_hi = x_end
+    if s_hi < hs and (n_touch > 0 or x_end[2] - r < 0.0):
+        hermite(x0, v0, x_end, v_end, hs, s_hi, mid)  # mid is free after the gather
+        x_hi = mid
     for p in range(n_touch):
         if best_s == 0.0:
             break
         j = touching[p]
-        if s_hi == hs:
-            g = _gap(x_end, r, j, pos, radius, prm)
-        else:
-            hermite(x0, v0, x_end, v_end, hs, s_hi, xs)
-            g = _gap(xs, r, j, pos, radius, prm)
+        g = _gap(x_hi, r, j, pos, radius, prm)
         if g >= -prm.tol and 0.0 < touch_uu[p] * hs < s_hi:
             hermite(x0, v0, x_end, v_end, hs, touch_uu[p] * hs, xs)
             g = _gap(xs, r, j, pos, radius, prm)
@@ -949,12 +948,7 @@ def earliest_collision(i, x0, v0, t, hs, x_end, v_end, sups, k, wc, nwc, pos, ve
             best_j = j
     if not _holds(sups, k, FLOOR) and x_end[2] - r < 0.0:
         if x0[2] - r < prm.tol:
-            if s_hi == hs:
-                zf = x_end[2]
-            else:
-                hermite(x0, v0, x_end, v_end, hs, s_hi, xs)
-                zf = xs[2]
-            sf = 0.0 if zf - r < -prm.tol else np.inf
+            sf = 0.0 if x_hi[2] - r < -prm.tol else np.inf
         else:
             sf = _locate_contact(i, FLOOR, x0, v0, x_end, v_end, hs, hs, pos, radius, prm, xs)
         if sf < best_s:
@@ -1105,11 +1099,13 @@ def _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, rat
 
 
 @jit
-def _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios, head,
-                   nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats):
+def _stop_in_place(i, cause, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
+                   head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats):
     """A jammed grain stays where the step began, stopped: at rest there if
     its contacts hold it, else moving at zero speed (a contact of its
-    resting neighbours from now on, so their verdicts are dropped)."""
+    resting neighbours from now on, so their verdicts are dropped). Counts
+    the jam in ``stats[cause]`` (``STAT_JAMS`` or ``STAT_EVENT_CAP``)."""
+    stats[cause] += 1
     for q in range(3):
         vel[i, q] = 0.0
     if not _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios, head,
@@ -1211,10 +1207,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 stats[STAT_AMBIGUOUS] += 1
                 if must >= 0:
                     # the blocking contact cannot carry it either: a jam
-                    stats[STAT_JAMS] += 1
-                    _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers,
-                                   ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
-                                   scr, stats)
+                    _stop_in_place(i, STAT_JAMS, t, pos, vel, radius, vol, state, fixed, sup,
+                                   valid, makers, ratios, head, nxt, dims, sizes, useries, zeta,
+                                   area, prm, slack, scr, stats)
                     return
             for s in range(n):
                 sups[s] = idx[best[s]]
@@ -1249,10 +1244,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 # the same contact blocks the motion again at once (for a slow
                 # grain: even as a support): no motion is left (a jam). As at
                 # the event cap, the grain stays where the step began, stopped.
-                stats[STAT_JAMS] += 1
-                _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers,
-                               ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr,
-                               stats)
+                _stop_in_place(i, STAT_JAMS, t, pos, vel, radius, vol, state, fixed, sup, valid,
+                               makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm,
+                               slack, scr, stats)
                 return
             if s_col == 0.0 and j_col == last_zero and vstart < prm.rest_speed:
                 forced = j_col  # a slow grain: the next supports must hold it
@@ -1302,10 +1296,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                         if _load_is_balanced(force, nrm, kt, lam):
                             if deepens_overlap(i, x0, pos[i], pos, radius, head, nxt, dims,
                                                sizes, prm, slack, cand):
-                                stats[STAT_JAMS] += 1
-                                _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup,
-                                               valid, makers, ratios, head, nxt, dims, sizes,
-                                               useries, zeta, area, prm, slack, scr, stats)
+                                _stop_in_place(i, STAT_JAMS, t, pos, vel, radius, vol, state,
+                                               fixed, sup, valid, makers, ratios, head, nxt, dims,
+                                               sizes, useries, zeta, area, prm, slack, scr, stats)
                                 return
                             for q in range(3):
                                 pos[i, q] = x0[q]
@@ -1368,10 +1361,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
             if zero_loss:
                 # the supports chosen afresh let go at once again: no set
                 # carries it (an ambiguous choice), a jam as below
-                stats[STAT_JAMS] += 1
-                _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers,
-                               ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
-                               scr, stats)
+                _stop_in_place(i, STAT_JAMS, t, pos, vel, radius, vol, state, fixed, sup, valid,
+                               makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm,
+                               slack, scr, stats)
                 return
             zero_loss = True
         else:
@@ -1395,16 +1387,15 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
         # the grain stays where the step began, at rest relative to it, and
         # its supports are chosen afresh next step. Where it began it
         # overlapped nothing, and every grain that moved since checked it.
-        stats[STAT_EVENT_CAP] += 1
-        _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
-                       head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
+        _stop_in_place(i, STAT_EVENT_CAP, t, pos, vel, radius, vol, state, fixed, sup, valid,
+                       makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
+                       scr, stats)
         return
     c0 = cycles()
     if deepens_overlap(i, x0, pos[i], pos, radius, head, nxt, dims, sizes, prm, slack, cand):
         # a jam as above: where the step began it overlapped nothing new
-        stats[STAT_JAMS] += 1
-        _stop_in_place(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, ratios,
-                       head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
+        _stop_in_place(i, STAT_JAMS, t, pos, vel, radius, vol, state, fixed, sup, valid, makers,
+                       ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack, scr, stats)
         stats[PHASE_SETTLE] += cycles() - c0
         return
     _finish_step(i, t, x_start, x0, v0, sups, k, pos, vel, radius, vol, state, fixed, sup,

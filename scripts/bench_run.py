@@ -93,7 +93,7 @@ def measure(sets, stretch, repeats, warmup, sample_dt=None):
     shares["output frames (contacts, hiding sample; Python)"] = frame_wall / total
     return dict(n=len(sim.radius), tau=shields(case, forcing, d50), rate=statistics.median(rates),
                 rates=rates, moving=float(np.mean(moving)), counts=counts, shares=shares,
-                grain_steps=statistics.median(rates) / sim.dt * len(sim.radius),
+                grain_steps=statistics.median(rates) / sim.dt * len(sim.radius), dt=sim.dt,
                 fixed=int(grains.fixed.sum()), wall=total, stopped=float(np.mean(stopped)))
 
 
@@ -134,7 +134,7 @@ def main():
     base = measure([], args.stretch, args.repeats, args.warmup)
     deep = measure(["bed.count=3300"], args.stretch, args.repeats, args.warmup)
     ratio = base["rate"] / deep["rate"]
-    case_dt = load_case(ROOT / "configs" / "paper_mixed.yaml").time.dt
+    case_dt = base["dt"]
     larger = [(float(d), measure([f"time.dt={d}"], args.stretch, args.repeats, args.warmup,
                                  sample_dt=case_dt))
               for d in args.dts.split(",") if d.strip()]
@@ -186,11 +186,8 @@ def main():
             "| dt [s] | simulated s / wall s | speed-up | mean fraction moving | ms per step "
             f"| target {target} |",
             "|---:|---:|---:|---:|---:|---|",
-            f"| {case_dt:g} | {base['rate']:.4f} | 1.0x | {base['moving']:.3f} | "
-            f"{1e3 * base['wall'] / base['counts']['steps']:.3g} | "
-            f"{'PASS' if base['rate'] >= target else 'FAIL'} |",
         ]
-        for d, r in larger:
+        for d, r in [(case_dt, base)] + larger:
             lines.append(f"| {d:g} | {r['rate']:.4f} | {r['rate'] / base['rate']:.1f}x | "
                          f"{r['moving']:.3f} | {1e3 * r['wall'] / r['counts']['steps']:.3g} | "
                          f"{'PASS' if r['rate'] >= target else 'FAIL'} |")

@@ -62,12 +62,13 @@ def test_ambiguous_support_choices_and_jams_die_out_in_still_water():
         assert after[key] == before[key]
 
 
-@pytest.mark.parametrize("dt, seed, duration", [(1e-4, 3, 0.6), (2e-3, 1, 0.6), (2e-3, 2, 3.0)])
+@pytest.mark.parametrize("dt, seed, duration",
+                         [(1e-4, 3, 0.6), (1e-3, 1, 0.6), (2e-3, 1, 0.6), (2e-3, 2, 3.0)])
 def test_paper_bed_keeps_grains_apart(dt, seed, duration):
     # The shipped paper-size bed under its turbulent forcing (sampled at
-    # 1e-4 s, as in scripts/bench_dt.py), at its own step and at 20 times it
-    # (dt = 2 ms: grains cover tens of micrometres per step and meet several
-    # others in one). Four bugs put a grain deeper than the tolerance into
+    # 1e-4 s, as in scripts/bench_dt.py), at its own step and at 10 and 20
+    # times it (1 and 2 ms: grains cover tens of micrometres per step and
+    # meet several others in one). Four bugs put a grain deeper than the tolerance into
     # another here:
     # - the exact state at a contact located on the dense output overlapped
     #   the contact by up to 2 um, and the push-out drove it into a third
