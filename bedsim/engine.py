@@ -53,8 +53,8 @@ from .jit import cycles, jit
 from .motion import (constrained_accel, project_onto_supports, remove_normal_velocity,
                      support_normal, tangential_mass)
 from .neighbours import fill, gather, gather_box
-from .wake import (buried_code, drag_force, fully_buried, is_buried, lies_above, section_ratio,
-                   slice_wake, wake_candidates)
+from .wake import (buried_code, drag_force, empty_wake_lists, fully_buried, is_buried,
+                   lies_above, section_ratio, slice_wake, wake_candidates, wake_list)
 
 NONE = -2
 """Empty support slot."""
@@ -100,8 +100,9 @@ STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_
 # ---------------------------------------------------------------------------
 
 @jit
-def make_scratch(ns):
-    """Buffers one grain's work needs (reused across grains)."""
+def make_scratch(ns, wake_lists):
+    """Buffers one grain's work needs (reused across grains), and the
+    caller's cached wake lists (:func:`bedsim.wake.wake_list`)."""
     cand = np.empty(8192, dtype=np.int64)
     wc = np.empty(4096, dtype=np.int64)
     idx = np.empty(MAXC, dtype=np.int64)
@@ -111,7 +112,7 @@ def make_scratch(ns):
     mk = np.empty(ns, dtype=np.int64)
     rt = np.empty(ns)
     wk = np.empty((11, 3))  # RK4 stages: 4 accelerations, 4 velocities, state, velocity, force
-    return cand, wc, idx, nrm, dinv, fac, mk, rt, wk
+    return cand, wc, idx, nrm, dinv, fac, mk, rt, wk, wake_lists
 
 
 # ---------------------------------------------------------------------------
@@ -193,7 +194,7 @@ def rk4(i, x0, v0, t, h, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta,
         scr, x1, v1, lam):
     """One classical RK4 step of size ``h`` [s] from (x0, v0) on fixed
     supports; the end state (not yet projected) in (x1, v1)."""
-    _c, _w, _i, nrm, dinv, fac, mk, rt, wk = scr
+    _c, _w, _i, nrm, dinv, fac, mk, rt, wk, _wl = scr
     ka = wk[0:4]
     kv = wk[4:8]
     xs = wk[8]
@@ -237,7 +238,7 @@ def settle_on_supports(i, x, v, t, sups, k, wc, nwc, pos, vel, radius, vol, user
                        area, prm, scr, lam):
     """Project (x, v) onto the supports and return the smallest normal force
     there [N] (``inf`` without supports)."""
-    _c, _w, _i, nrm, dinv, fac, mk, rt, wk = scr
+    _c, _w, _i, nrm, dinv, fac, mk, rt, wk, _wl = scr
     if k == 0:
         return np.inf
     onto_supports(i, x, v, sups, k, pos, radius, prm, nrm)
@@ -503,7 +504,7 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     ``step`` is the current step number; ``looked`` records when each grain
     was last evaluated and the contacts it had; a grain whose shading alone
     changed since (``WAKE``) keeps those contacts and its locked test."""
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, wl = scr
     stats[STAT_REST_EVALS] += 1
     x = pos[i]
     r = radius[i]
@@ -535,9 +536,8 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     state[i] = 4
     moving_maker = False
     if prm.drag_on and prm.wake_on:
-        nwc = wake_candidates(i, x, r, slack, pos, radius, state, fixed, head, nxt, dims, sizes,
-                              prm.wake_search,
-                              prm.r_max, prm.bury, cand, wc)
+        nwc = wake_list(i, x, r, slack, pos, radius, state, fixed, head, nxt, dims, sizes,
+                        prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl, cand, wc)
         if nwc < 0:
             return True, -1
         slice_wake(x, r, wc, nwc, pos, radius, zeta, prm.length, prm.width, prm.wake_search,
@@ -1074,7 +1074,7 @@ def _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, rat
               dims, sizes, useries, zeta, area, prm, slack, scr, stats):
     """A slow grain comes to rest where it is if its contacts (slow
     neighbours included) can balance its load at zero velocity."""
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, wl = scr
     r = radius[i]
     # contacts within ten tolerances: a located impact can leave a gap just
     # over one (a slow approach), and a jammed grain must still find it
@@ -1084,9 +1084,9 @@ def _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, rat
         return False
     nwc = 0
     if prm.drag_on and prm.wake_on:
-        nwc = max(0, wake_candidates(i, pos[i], r, slack, pos, radius, state, fixed, head, nxt,
-                                     dims, sizes,
-                                     prm.wake_search, prm.r_max, prm.bury, cand, wc))
+        nwc = max(0, wake_list(i, pos[i], r, slack, pos, radius, state, fixed, head, nxt, dims,
+                               sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl,
+                               cand, wc))
     force = np.empty(3)
     lam = np.empty(MAXC)
     grain_force(i, pos[i], np.zeros(3), t, wc, nwc, pos, vel, radius, vol, useries, zeta, area,
@@ -1119,7 +1119,7 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
             dims, sizes, useries, zeta, area, prm, slack, scr, crossing, stats):
     """Advance moving grain ``i`` from ``t`` over one step, handling every
     event inside it in time order."""
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, wl = scr
     r = radius[i]
     x0 = pos[i].copy()
     v0 = vel[i].copy()
@@ -1169,8 +1169,9 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
             moved = math.sqrt((x0[0] - wc_x[0]) ** 2 + (x0[1] - wc_x[1]) ** 2
                               + (x0[2] - wc_x[2]) ** 2) if wc_margin >= 0.0 else 0.0
             if wc_margin < 0.0 or moved + margin > wc_margin:
-                nwc = wake_candidates(i, x0, r, margin, pos, radius, state, fixed, head, nxt,
-                                      dims, sizes, prm.wake_search, prm.r_max, prm.bury, cand, wc)
+                nwc = wake_list(i, x0, r, margin, pos, radius, state, fixed, head, nxt, dims,
+                                sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl,
+                                cand, wc)
                 wc_margin = margin
                 for q in range(3):
                     wc_x[q] = x0[q]
@@ -1440,7 +1441,7 @@ def begin_motion(i, u, kt, pos, vel, radius, vol, state, sup, valid, makers, rat
     ``u``) begins to move from rest on the supports :func:`select_supports`
     picks; the contacts and slice factors are those :func:`evaluate_rest`
     left in the scratch."""
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, _wl = scr
     force = np.empty(3)
     _rest_force(i, u, pos, vel, radius, vol, area, prm, fac, mk, force)
     best = np.empty(2, dtype=np.int64)
@@ -1522,11 +1523,13 @@ def step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, 
 @jit
 def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi,
               makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm, crossing, stats,
-              looked):
+              looked, wake_lists):
     """Advance ``nsteps`` steps from step number ``step0`` (t = step0 dt).
     Returns ``(steps_done, code)``; code ``GRID_OVERFLOW`` asks Python for a
-    taller cell grid before going on."""
-    scr = make_scratch(zeta.shape[0])
+    taller cell grid before going on. ``wake_lists``: the cached wake lists
+    (:func:`bedsim.wake.wake_list`), kept from call to call."""
+    scr = make_scratch(zeta.shape[0], wake_lists)
+    drift = wake_lists[4]
     n = pos.shape[0]
     for s in range(nsteps):
         t = (step0 + s) * prm.dt
@@ -1534,6 +1537,7 @@ def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid
         if fill(pos, n, head, nxt, dims, sizes) >= 0:
             return s, GRID_OVERFLOW
         slack = _slack(vel, state, fixed, prm)
+        drift[1] = slack
         stats[PHASE_GRID] += cycles() - c0
         for i in range(n):
             if fixed[i]:
@@ -1541,6 +1545,8 @@ def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid
             step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi,
                        makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
                        scr, crossing, stats, step0 + s, looked)
+        drift[0] += slack
+        drift[1] = 0.0
         stats[STAT_STEPS] += 1
     return nsteps, OK
 
@@ -1552,8 +1558,8 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
     """States at t = 0 without moving anything: grains with a velocity are
     moving (on the supports they touch), the rest are tested as resting
     grains (and start moving if their contacts cannot hold them)."""
-    scr = make_scratch(zeta.shape[0])
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
+    scr = make_scratch(zeta.shape[0], empty_wake_lists(0))
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, _wl = scr
     n = pos.shape[0]
     for i in range(n):
         sup[i, 0] = NONE
@@ -1602,8 +1608,8 @@ def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes
     """Add each grain's ``U_r^2`` (Eq. 4 over its slices, wake included) and
     ``U_0^2 = u(x, t)^2`` to the running sums."""
     n = pos.shape[0]
-    scr = make_scratch(zeta.shape[0])
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
+    scr = make_scratch(zeta.shape[0], empty_wake_lists(0))
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, _wl = scr
     force = np.empty(3)
     if fill(pos, n, head, nxt, dims, sizes) >= 0:
         return

@@ -76,16 +76,17 @@ def lies_above(j, px, py, pz, pos, radius, length, width):
 
 @jit
 def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes, search,
-                    r_max, bury, cand, out):
+                    r_max, bury, cand, out, any_state=False):
     """Grains that can shade grain ``i`` (centre ``x``), plus ``margin`` [m]
     for the motion of either during the step:
 
     - wake makers: upstream within ``search + r`` [m], whose cross-section
       can reach the grain's line of slices (``|dy| < r_j``,
       ``|dz| < r + r_j``); written to ``out[:n]``, ``n`` returned;
-    - with ``bury``, resting or fixed grains that can lie above a slice's
-      face point; their number in ``out[-1]``, the grains in
-      ``out[-2], out[-3], ...`` (read by :func:`slice_wake`).
+    - with ``bury``, resting or fixed grains (with ``any_state``, grains in
+      any state) that can lie above a slice's face point; their number in
+      ``out[-1]``, the grains in ``out[-2], out[-3], ...`` (read by
+      :func:`slice_wake`).
 
     Returns -1 on overflow of ``cand``/``out`` (then no burying grains)."""
     last = out.shape[0] - 1
@@ -123,7 +124,7 @@ def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
     nb = 0
     for p in range(m):
         j = cand[p]
-        if j == i or (state[j] < 4 and not fixed[j]):
+        if j == i or (state[j] < 4 and not fixed[j] and not any_state):
             continue
         rj = radius[j] + margin
         dy = min_image(pos[j, 1] - x[1], width)
@@ -135,6 +136,90 @@ def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
             return -1
         out[last - 1 - nb] = j
         nb += 1
+    out[last] = nb
+    return n
+
+
+WAKE_LIST_CAP = 96
+"""Grains one cached wake list holds (makers and burying grains); a grain
+with more is searched afresh every time."""
+
+
+@jit
+def empty_wake_lists(n):
+    """Caller-owned wake lists for ``n`` grains, all empty (see
+    :func:`wake_list`): ``(lists, counts, where, made, drift)``."""
+    return (np.zeros((n, WAKE_LIST_CAP), dtype=np.int64), np.full((n, 2), -1, dtype=np.int64),
+            np.zeros((n, 3)), np.zeros((n, 2)), np.zeros(2))
+
+
+@jit
+def wake_list(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes, search, r_max,
+              bury, skin, cache, cand, out):
+    """:func:`wake_candidates` of grain ``i`` from a list kept between steps
+    (a Verlet list), searched afresh only when the list may have gone stale.
+
+    The list is made with the reach ``margin + skin`` [m] around where the
+    grain then was, its burying grains taken in any state. It serves a later
+    call (centre ``x``, reach ``margin``) while
+
+        |x - x_made| + (D_end - D_made) + margin <= margin_made + skin,
+
+    with ``D`` the sum of the steps' bounds on how far any grain moves
+    (``drift[0]`` before this step, ``drift[1]`` this step's bound, so
+    ``D_end`` covers this step). Every grain the fresh search would find
+    within ``margin`` was then within the list's reach, so the list is a
+    superset of it; :func:`slice_wake` tests exact geometry, and its ties
+    go by grain index, so the wake factors are those of a fresh search.
+    Burying grains are filtered by their state now. ``skin <= 0`` or an
+    empty cache (``counts`` with no rows) always searches afresh.
+
+    ``cache = (lists (N, cap) int64, counts (N, 2) int64 [makers, buriers;
+    -1 none], where (N, 3) [m], made (N, 2) [D_made, reach] [m], drift (2,)
+    [m])``, caller-owned (:func:`empty_wake_lists`). Returns what
+    :func:`wake_candidates` returns, in ``out``."""
+    lists, counts, where, made, drift = cache
+    if skin <= 0.0 or i >= counts.shape[0]:
+        return wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes,
+                               search, r_max, bury, cand, out)
+    d_end = drift[0] + drift[1]
+    ok = counts[i, 0] >= 0
+    if ok:
+        dx = min_image(x[0] - where[i, 0], sizes[3])
+        dy = min_image(x[1] - where[i, 1], sizes[4])
+        dz = x[2] - where[i, 2]
+        ok = math.sqrt(dx * dx + dy * dy + dz * dz) + (d_end - made[i, 0]) + margin <= made[i, 1]
+    if not ok:
+        reach = margin + skin
+        n = wake_candidates(i, x, r, reach, pos, radius, state, fixed, head, nxt, dims, sizes,
+                            search, r_max, bury, cand, out, True)
+        last = out.shape[0] - 1
+        nb = out[last] if n >= 0 else 0
+        if n < 0 or n + nb > lists.shape[1]:
+            counts[i, 0] = -1
+            return wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
+                                   sizes, search, r_max, bury, cand, out)
+        for p in range(n):
+            lists[i, p] = out[p]
+        for b in range(nb):
+            lists[i, n + b] = out[last - 1 - b]
+        counts[i, 0] = n
+        counts[i, 1] = nb
+        for q in range(3):
+            where[i, q] = x[q]
+        # the drift before this step: grains visited earlier in it have moved
+        made[i, 0] = drift[0]
+        made[i, 1] = reach
+    n = counts[i, 0]
+    for p in range(n):
+        out[p] = lists[i, p]
+    last = out.shape[0] - 1
+    nb = 0
+    for b in range(counts[i, 1]):
+        j = lists[i, n + b]
+        if state[j] >= 4 or fixed[j]:
+            out[last - 1 - nb] = j
+            nb += 1
     out[last] = nb
     return n
 
@@ -198,7 +283,9 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
     -inf if buried) per slice, from the candidates of :func:`wake_candidates`
     (``cand[:nc]`` and the burying grains at the tail of ``cand``).
 
-    Every slice and candidate (ties go to the earlier candidate), with the
+    Every slice and candidate (ties go to the smaller grain index, and a
+    slice below several grains is buried by the smallest index, so the
+    result does not depend on the order of the candidates), with the
     candidate's cross-section in the plane ``y = y_i`` computed once for all
     slices (:func:`section_ratio`): this loop is the engine's most
     frequent."""
@@ -221,7 +308,7 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
             continue  # j's section lies wholly above or below the grain's slices
         for k in range(ns):
             q, ld, hp = section_ratio(xface[k], x[2] + r * zeta[k], j, hw, pos, length, search)
-            if q < ratio[k]:
+            if q < ratio[k] or (q == ratio[k] and j < maker[k]):
                 ratio[k] = q
                 maker[k] = j
                 bl[k] = ld
@@ -236,8 +323,9 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, length, width, search, offset,
     for b in range(cand[last]):
         j = cand[last - 1 - b]
         for k in range(ns):
-            if not is_buried(maker[k]) and lies_above(j, xface[k], x[1], x[2] + r * zeta[k],
-                                                      pos, radius, length, width):
+            if ((not is_buried(maker[k]) or buried_code(j) > maker[k])
+                    and lies_above(j, xface[k], x[1], x[2] + r * zeta[k], pos, radius, length,
+                                   width)):
                 maker[k] = buried_code(j)
                 fac[k] = 0.0
                 ratio[k] = -np.inf  # no wake maker can change it

@@ -9,7 +9,7 @@ import pytest
 
 from bedsim import engine
 from bedsim.tilt import surface_mask
-from bedsim.wake import drag_force, fully_buried, is_buried, slice_wake, wake_candidates
+from bedsim.wake import buried_code, drag_force, fully_buried, is_buried, slice_wake, wake_candidates
 
 from .enginekit import particles, sim_from_case_text, sim_from_yaml
 
@@ -143,3 +143,102 @@ def test_the_flow_does_not_reach_inside_a_deep_bed():
         moved_deep[mode] = int((moved & deep).sum())
     assert moved_deep["exposed"] >= 10
     assert moved_deep["sheltered"] == 0
+
+
+def _run(sim, steps):
+    sim.advance(steps)
+    return sim.pos.copy(), sim.vel.copy(), sim.state.copy(), sim.stats[:engine.N_STATS].copy()
+
+
+@pytest.mark.parametrize("skin_d50", [0.1, 3.0])
+def test_cached_wake_lists_give_the_trajectories_of_fresh_searches(skin_d50):
+    # Each grain's wake list is kept between steps (a Verlet list with a
+    # skin); it must hold every grain a fresh search finds, so the run is
+    # bit-identical to one that searches afresh every time (skin 0). A skin
+    # of 3 D50 overflows many lists: they fall back to fresh searches.
+    text = BED.replace("mean: 0.7}", "mean: 0.9}")
+    fresh = sim_from_case_text(text)
+    fresh.prm = fresh.prm._replace(wake_skin=0.0)
+    cached = sim_from_case_text(text)
+    cached.prm = cached.prm._replace(wake_skin=skin_d50 * cached.d50)
+    for _ in range(4):
+        a = _run(fresh, 100)
+        b = _run(cached, 100)
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+    stats = cached.stats_dict()
+    assert stats["starts"] > 20 and stats["stops"] > 10  # burying grains come and go
+    made = int((cached.wake_lists[1][:, 0] >= 0).sum())  # grains holding a list now
+    if skin_d50 < 1.0:
+        assert made > 50
+    else:
+        assert made < 10  # (nearly) every list overflowed
+
+
+def test_a_wake_list_is_made_again_when_a_grain_may_have_come_in():
+    # grain 0 rests on the floor; grain 1, far upstream, is outside its list.
+    # Once the drift (the bound on how far any grain has moved) says grain 1
+    # may have come within reach, the list is made afresh and holds it.
+    from bedsim.wake import empty_wake_lists, wake_list
+
+    sim = sim_from_yaml(
+        "domain: {length: 0.3, width: 0.05}\n"
+        "forcing: {kind: constant, mean: 0.5}\n"
+        "time: {dt: 1.0e-4, duration: 0.01}\n"
+        + particles({"x": 0.15, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+                    {"x": 0.02, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"}))
+    g = sim.filled_grid()
+    p = sim.prm
+    cache = empty_wake_lists(2)
+    cand = np.empty(8192, dtype=np.int64)
+    out = np.empty(4096, dtype=np.int64)
+    skin = 0.01
+
+    def makers():
+        n = wake_list(0, sim.pos[0], sim.radius[0], 1e-4, sim.pos, sim.radius, sim.state,
+                      sim.fixed, g.head, g.nxt, g.dims, g.sizes, p.wake_search, p.r_max, p.bury,
+                      skin, cache, cand, out)
+        return set(out[:n].tolist())
+
+    search = p.wake_search + sim.radius[0]
+    assert 0.13 > search + 1e-4 + skin  # grain 1 lies beyond the list's reach
+    assert makers() == set()
+    sim.pos[1, 0] = 0.15 - search + 0.002  # it came within the search ...
+    g = sim.filled_grid()
+    assert makers() == set()  # ... but the drift says nothing moved: the list serves
+    cache[4][0] += 0.13  # the bound on the distance moved since
+    assert makers() == {1}
+
+
+def test_tied_wake_makers_go_to_the_smaller_index_whatever_their_order():
+    # Grains 1 and 2 sit mirrored about the shaded grain's line (dy = +-1 mm),
+    # so every slice has the same l_d / h_p from either; grains 3 and 4, as
+    # mirrored, lie above the face points of the eight middle slices, which
+    # either buries. The smaller index must win each tie, so the answer does
+    # not depend on the order of the candidates.
+    sim = sim_from_yaml(
+        "domain: {length: 0.2, width: 0.05}\n"
+        "forcing: {kind: constant, mean: 0.5}\n"
+        "time: {dt: 1.0e-4, duration: 0.01}\n"
+        + particles({"x": 0.10, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+                    {"x": 0.09, "y": 0.026, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+                    {"x": 0.09, "y": 0.024, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+                    {"x": 0.0975, "y": 0.0255, "z": 0.0065, "diameter": 0.002, "fixed": "true"},
+                    {"x": 0.0975, "y": 0.0245, "z": 0.0065, "diameter": 0.002, "fixed": "true"}))
+    p = sim.prm
+    ns = len(sim.zeta)
+    answers = []
+    for order in ([1, 2], [2, 1]):
+        for bury in ([3, 4], [4, 3]):
+            wc = np.zeros(4096, dtype=np.int64)
+            wc[:2] = order
+            wc[-1] = 2
+            wc[-2], wc[-3] = bury
+            fac, mk, rt = np.empty(ns), np.empty(ns, dtype=np.int64), np.empty(ns)
+            slice_wake(sim.pos[0], sim.radius[0], wc, 2, sim.pos, sim.radius, sim.zeta,
+                       p.length, p.width, p.wake_search, p.wake_offset, fac, mk, rt)
+            answers.append(mk.copy())
+    for mk in answers:
+        np.testing.assert_array_equal(mk, answers[0])
+    mk = answers[0]
+    np.testing.assert_array_equal(mk, [1] + [buried_code(3)] * 8 + [1])
