@@ -54,7 +54,8 @@ from .motion import (constrained_accel, project_onto_supports, remove_normal_vel
                      support_normal, tangential_mass)
 from .neighbours import fill, gather, gather_box
 from .wake import (buried_code, drag_force, empty_wake_lists, fully_buried, is_buried,
-                   lies_above, section_ratio, slice_wake, wake_candidates, wake_list)
+                   keep_shading, lies_above, section_ratio, slice_wake, wake_candidates,
+                   wake_list)
 
 NONE = -2
 """Empty support slot."""
@@ -1172,6 +1173,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 nwc = wake_list(i, x0, r, margin, pos, radius, state, fixed, head, nxt, dims,
                                 sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl,
                                 cand, wc)
+                if nwc > 0:
+                    nwc = keep_shading(x0, r, margin, wc, nwc, pos, radius, prm.width)
                 wc_margin = margin
                 for q in range(3):
                     wc_x[q] = x0[q]

@@ -225,6 +225,32 @@ def wake_list(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes
 
 
 @jit
+def keep_shading(x, r, margin, cand, n, pos, radius, width):
+    """Of the wake makers ``cand[:n]``, keep (in place, in order) those whose
+    cross-section can reach a slice of a grain of radius ``r`` [m] whose
+    centre stays within ``margin`` [m] of ``x``: ``|dy| < r_j`` and the
+    section's heights, ``z_j +- sqrt(r_j^2 - dy^2)``, meeting the grain's,
+    for some centre within the margin. Returns the new count; the burying
+    grains at the tail of ``cand`` stay as they are. The others shade no
+    slice there (:func:`slice_wake` would skip them), so the wake factors
+    are unchanged and the repeated evaluations of one step are cheaper."""
+    m = 0
+    for p in range(n):
+        j = cand[p]
+        rj = radius[j]
+        dy = abs(min_image(pos[j, 1] - x[1], width)) - margin
+        if dy >= rj:
+            continue
+        dy = max(dy, 0.0)
+        hw = math.sqrt(rj * rj - dy * dy)
+        if pos[j, 2] + hw <= x[2] - r - margin or pos[j, 2] - hw >= x[2] + r + margin:
+            continue
+        cand[m] = j
+        m += 1
+    return m
+
+
+@jit
 def fully_buried(i, x, r, pos, radius, state, fixed, head, nxt, dims, sizes, zeta, r_max):
     """Is every slice of grain ``i`` (centre ``x``, radius ``r``) buried, a
     resting or fixed grain above each face point? Scans the cells above

@@ -25,7 +25,7 @@ the same flow would give). A twin of each member at the smallest dt, with
 ``collisions.tolerance`` 1 % larger, measures the chaotic divergence alone:
 a paired difference at a larger dt that is no bigger than the twin's is not
 an error of the step. Writes a Markdown report (default
-benchmarks/dt.md). Single thread.
+benchmarks/dt.md). Single thread per run; `--jobs` runs several at once.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ import platform
 import statistics
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
@@ -102,6 +103,10 @@ def member(dt, seed, duration, skip, sets=()):
         finite=bool(np.isfinite(sim.pos).all() and np.isfinite(sim.vel).all()))
 
 
+def _member(task):
+    return member(*task)
+
+
 def ratio(a, b):
     """a / b, NaN where b is 0 (a window without transport)."""
     return a / b if b != 0 else float("nan")
@@ -123,21 +128,22 @@ def main():
     ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run")
     ap.add_argument("--skip", type=float, default=0.5,
                     help="simulated seconds left out of the statistics (start-up transient)")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="runs at once, each in its own process on one core (their speeds "
+                         "are then measured side by side)")
     args = ap.parse_args()
     dts = [float(s) for s in args.dts.split(",")]
     seeds = list(range(1, args.members + 1))
     member(dts[-1], seeds[0], 0.02, 0.01)  # compiles the kernels outside the timings
-    runs = {}
     twin = "twin"
-    for dt in [*dts, twin]:
-        for seed in seeds:
-            if dt == twin:
-                runs[dt, seed] = member(dts[0], seed, args.duration, args.skip,
-                                        [f"collisions.tolerance={TWIN_TOL}"])
-            else:
-                runs[dt, seed] = member(dt, seed, args.duration, args.skip)
-            r = runs[dt, seed]
-            print(f"dt={dt} seed={seed}: q={r['q']:.3e} m2/s moving={r['moving']:.1f} "
+    keys = [(dt, seed) for dt in [*dts, twin] for seed in seeds]
+    tasks = [(dts[0] if dt == twin else dt, seed, args.duration, args.skip,
+              [f"collisions.tolerance={TWIN_TOL}"] if dt == twin else []) for dt, seed in keys]
+    runs = {}
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        for key, r in zip(keys, pool.map(_member, tasks)):
+            runs[key] = r
+            print(f"dt={key[0]} seed={key[1]}: q={r['q']:.3e} m2/s moving={r['moving']:.1f} "
                   f"rate={r['rate']:.4f} sim s/wall s", flush=True)
     ref = dts[0]
     tau = statistics.fmean(runs[ref, s]["tau"] for s in seeds)
@@ -145,7 +151,8 @@ def main():
         "# Speed against error of the time step (paper-size mixed bed)", "",
         f"- Date: {dt_.datetime.now(dt_.timezone.utc).replace(microsecond=0).isoformat()}",
         f"- Machine: {platform.platform()}, {os.cpu_count()} logical CPUs, Python "
-        f"{platform.python_version()}, numpy {np.__version__}; single thread",
+        f"{platform.python_version()}, numpy {np.__version__}; single thread per run, "
+        f"{args.jobs} run(s) at once",
         f"- Case: configs/paper_mixed.yaml (1100 grains, synthetic forcing, intensity 0.29, "
         f"integral time 0.1 s), tau* = {tau:.3f} (mean over members)",
         f"- Ensemble: {len(seeds)} members (case seeds {seeds[0]}..{seeds[-1]}: each its own "
@@ -154,7 +161,7 @@ def main():
         f"- Each run: {args.duration:g} simulated s; statistics over "
         f"[{args.skip:g}, {args.duration:g}] s; speed is the engine's alone (no output frames)",
         f"- Made by `python scripts/bench_dt.py --dts {args.dts} --members {args.members} "
-        f"--duration {args.duration:g} --skip {args.skip:g}`",
+        f"--duration {args.duration:g} --skip {args.skip:g} --jobs {args.jobs}`",
         "",
         "Per dt: mean over members; `paired diff.` is the mean over members of the "
         f"member's value minus its value at dt = {ref:g} s, relative to the mean at "
