@@ -52,8 +52,8 @@ from .geometry import min_image
 from .jit import cycles, jit
 from .motion import (constrained_accel, project_onto_supports, remove_normal_velocity,
                      support_normal, tangential_mass)
-from .neighbours import fill, gather, gather_box
-from .wake import (buried_code, drag_force, empty_wake_lists, fully_buried, is_buried,
+from .neighbours import LIST_CAP, empty_lists, fill, gather, gather_box, list_made, list_serves
+from .wake import (buried_code, drag_force, fully_buried, is_buried,
                    keep_shading, lies_above, section_ratio, slice_wake, wake_candidates,
                    wake_list)
 
@@ -101,9 +101,20 @@ STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_
 # ---------------------------------------------------------------------------
 
 @jit
-def make_scratch(ns, wake_lists):
+def empty_kept_lists(n):
+    """The lists kept between steps for ``n`` grains (all empty): ``(makers,
+    downstream, drift)``, each of the first two a
+    :func:`bedsim.neighbours.empty_lists`: the wake makers and burying
+    grains of :func:`bedsim.wake.wake_list`, and the grains whose wake a
+    grain can make (:func:`downstream`); ``drift`` (2,) [m], see
+    :func:`bedsim.neighbours.list_serves`. Results never depend on them."""
+    return empty_lists(n), empty_lists(n), np.zeros(2)
+
+
+@jit
+def make_scratch(ns, kept):
     """Buffers one grain's work needs (reused across grains), and the
-    caller's cached wake lists (:func:`bedsim.wake.wake_list`)."""
+    caller's kept lists (:func:`empty_kept_lists`)."""
     cand = np.empty(8192, dtype=np.int64)
     wc = np.empty(4096, dtype=np.int64)
     idx = np.empty(MAXC, dtype=np.int64)
@@ -113,7 +124,7 @@ def make_scratch(ns, wake_lists):
     mk = np.empty(ns, dtype=np.int64)
     rt = np.empty(ns)
     wk = np.empty((11, 3))  # RK4 stages: 4 accelerations, 4 velocities, state, velocity, force
-    return cand, wc, idx, nrm, dinv, fac, mk, rt, wk, wake_lists
+    return cand, wc, idx, nrm, dinv, fac, mk, rt, wk, kept
 
 
 # ---------------------------------------------------------------------------
@@ -538,7 +549,7 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     moving_maker = False
     if prm.drag_on and prm.wake_on:
         nwc = wake_list(i, x, r, slack, pos, radius, state, fixed, head, nxt, dims, sizes,
-                        prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl, cand, wc)
+                        prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl[0], wl[2], cand, wc)
         if nwc < 0:
             return True, -1
         slice_wake(x, r, wc, nwc, pos, radius, zeta, prm.length, prm.width, prm.wake_search,
@@ -642,22 +653,68 @@ def invalidate_below(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, s
 
 
 @jit
+def _downstream_box(x, r, margin, prm, head, nxt, dims, sizes, cand):
+    """Grains in the cells that cover the box where grain of radius ``r`` at
+    ``x`` can make a wake, widened by ``margin`` [m]: a grain j it shades has
+    its face 0 < l_d <= search downstream of it and a slice within r of its
+    height, so |z_j - z| < r + r_j."""
+    return gather_box(x[0] - margin, x[0] + prm.wake_search + prm.r_max + margin,
+                      x[1] - r - margin, x[1] + r + margin,
+                      x[2] - r - prm.r_max - margin, x[2] + r + prm.r_max + margin,
+                      head, nxt, dims, sizes, cand)
+
+
+@jit
+def downstream(i, x, r, margin, pos, head, nxt, dims, sizes, prm, lists, drift, cand):
+    """The grains of :func:`_downstream_box` (``cand[:m]``, ``m`` returned,
+    -1 on overflow), from grain ``i``'s list kept between steps while it
+    serves (:func:`bedsim.neighbours.list_serves`; made with the reach
+    ``margin + wake_skin``, the grains inside that box only). It holds every
+    grain inside the fresh search's box, the only ones
+    :func:`invalidate_wake` acts on."""
+    items, counts, _where, _made = lists
+    if prm.wake_skin <= 0.0 or i >= counts.shape[0]:
+        return _downstream_box(x, r, margin, prm, head, nxt, dims, sizes, cand)
+    if not list_serves(i, x, margin, lists, drift, sizes):
+        reach = margin + prm.wake_skin
+        m = _downstream_box(x, r, reach, prm, head, nxt, dims, sizes, cand)
+        if m < 0:
+            counts[i, 0] = -1
+            return m
+        span = prm.wake_search + prm.r_max + 2.0 * reach
+        n = 0
+        for p in range(m):
+            j = cand[p]
+            fwd = pos[j, 0] - x[0] + reach
+            fwd -= prm.length * math.floor(fwd / prm.length)
+            if (j == i or (span < prm.length and fwd > span)
+                    or abs(min_image(pos[j, 1] - x[1], prm.width)) > r + reach
+                    or abs(pos[j, 2] - x[2]) > r + prm.r_max + reach):
+                continue
+            if n == LIST_CAP:
+                counts[i, 0] = -1
+                return _downstream_box(x, r, margin, prm, head, nxt, dims, sizes, cand)
+            items[i, n] = j
+            n += 1
+        list_made(i, x, reach, n, 0, lists, drift)
+    n = counts[i, 0]
+    for p in range(n):
+        cand[p] = items[i, p]
+    return n
+
+
+@jit
 def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
-                    makers, ratios, cand):
+                    makers, ratios, cand, kept):
     """Drop the cached verdicts of resting grains downstream whose wake grain
     ``i`` (where it is now) makes or now beats (a smaller ``l_d / h_p`` on some
-    slice): only their drag can have changed."""
+    slice): only their drag can have changed. ``kept``: the lists kept
+    between steps (:func:`empty_kept_lists`; one without rows: search)."""
     if not (prm.drag_on and prm.wake_on):
         return
-    x = pos[i]
     r = radius[i]
-    # a grain j it shades has its face 0 < l_d <= search downstream of it
-    # and a slice within r of its height, so |z_j - z| < r + r_j; the slack
-    # covers where it made j's wake one step ago
-    m = gather_box(x[0] - slack, x[0] + prm.wake_search + prm.r_max + slack,
-                   x[1] - r - slack, x[1] + r + slack,
-                   x[2] - r - prm.r_max - slack, x[2] + r + prm.r_max + slack,
-                   head, nxt, dims, sizes, cand)
+    # the slack covers where it made j's wake one step ago
+    m = downstream(i, pos[i], r, slack, pos, head, nxt, dims, sizes, prm, kept[1], kept[2], cand)
     if m < 0:
         for j in range(valid.shape[0]):
             valid[j] = STALE
@@ -1052,7 +1109,7 @@ def _neighbours_changed(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm
     invalidate_below(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
                      makers, cand)
     invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
-                    makers, ratios, cand)
+                    makers, ratios, cand, empty_kept_lists(0))
 
 
 @jit
@@ -1086,8 +1143,8 @@ def _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, rat
     nwc = 0
     if prm.drag_on and prm.wake_on:
         nwc = max(0, wake_list(i, pos[i], r, slack, pos, radius, state, fixed, head, nxt, dims,
-                               sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl,
-                               cand, wc))
+                               sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl[0],
+                               wl[2], cand, wc))
     force = np.empty(3)
     lam = np.empty(MAXC)
     grain_force(i, pos[i], np.zeros(3), t, wc, nwc, pos, vel, radius, vol, useries, zeta, area,
@@ -1171,8 +1228,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                               + (x0[2] - wc_x[2]) ** 2) if wc_margin >= 0.0 else 0.0
             if wc_margin < 0.0 or moved + margin > wc_margin:
                 nwc = wake_list(i, x0, r, margin, pos, radius, state, fixed, head, nxt, dims,
-                                sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl,
-                                cand, wc)
+                                sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl[0],
+                                wl[2], cand, wc)
                 if nwc > 0:
                     nwc = keep_shading(x0, r, margin, wc, nwc, pos, radius, prm.width)
                 wc_margin = margin
@@ -1434,7 +1491,7 @@ def _finish_step(i, t, x_start, x0, v0, sups, k, pos, vel, radius, vol, state, f
         invalidate_around(pos[i], r, pos, radius, state, head, nxt, dims, sizes, prm, slack,
                           valid, cand)
     invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
-                    makers, ratios, cand)
+                    makers, ratios, cand, scr[9])
 
 
 @jit
@@ -1526,13 +1583,13 @@ def step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, 
 @jit
 def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi,
               makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm, crossing, stats,
-              looked, wake_lists):
+              looked, kept):
     """Advance ``nsteps`` steps from step number ``step0`` (t = step0 dt).
     Returns ``(steps_done, code)``; code ``GRID_OVERFLOW`` asks Python for a
-    taller cell grid before going on. ``wake_lists``: the cached wake lists
-    (:func:`bedsim.wake.wake_list`), kept from call to call."""
-    scr = make_scratch(zeta.shape[0], wake_lists)
-    drift = wake_lists[4]
+    taller cell grid before going on. ``kept``: the lists kept between
+    steps (:func:`empty_kept_lists`), from call to call."""
+    scr = make_scratch(zeta.shape[0], kept)
+    drift = kept[2]
     n = pos.shape[0]
     for s in range(nsteps):
         t = (step0 + s) * prm.dt
@@ -1561,7 +1618,7 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
     """States at t = 0 without moving anything: grains with a velocity are
     moving (on the supports they touch), the rest are tested as resting
     grains (and start moving if their contacts cannot hold them)."""
-    scr = make_scratch(zeta.shape[0], empty_wake_lists(0))
+    scr = make_scratch(zeta.shape[0], empty_kept_lists(0))
     cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, _wl = scr
     n = pos.shape[0]
     for i in range(n):
@@ -1611,7 +1668,7 @@ def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes
     """Add each grain's ``U_r^2`` (Eq. 4 over its slices, wake included) and
     ``U_0^2 = u(x, t)^2`` to the running sums."""
     n = pos.shape[0]
-    scr = make_scratch(zeta.shape[0], empty_wake_lists(0))
+    scr = make_scratch(zeta.shape[0], empty_kept_lists(0))
     cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, _wl = scr
     force = np.empty(3)
     if fill(pos, n, head, nxt, dims, sizes) >= 0:

@@ -43,7 +43,7 @@ import numpy as np
 from .drag import drag_coefficient
 from .geometry import min_image
 from .jit import jit
-from .neighbours import axis_range, gather_box
+from .neighbours import axis_range, gather_box, list_made, list_serves
 
 
 UNSHADED = -1
@@ -140,83 +140,44 @@ def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
     return n
 
 
-WAKE_LIST_CAP = 96
-"""Grains one cached wake list holds (makers and burying grains); a grain
-with more is searched afresh every time."""
-
-
-@jit
-def empty_wake_lists(n):
-    """Caller-owned wake lists for ``n`` grains, all empty (see
-    :func:`wake_list`): ``(lists, counts, where, made, drift)``."""
-    return (np.zeros((n, WAKE_LIST_CAP), dtype=np.int64), np.full((n, 2), -1, dtype=np.int64),
-            np.zeros((n, 3)), np.zeros((n, 2)), np.zeros(2))
-
-
 @jit
 def wake_list(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes, search, r_max,
-              bury, skin, cache, cand, out):
+              bury, skin, lists, drift, cand, out):
     """:func:`wake_candidates` of grain ``i`` from a list kept between steps
-    (a Verlet list), searched afresh only when the list may have gone stale.
-
-    The list is made with the reach ``margin + skin`` [m] around where the
-    grain then was, its burying grains taken in any state. It serves a later
-    call (centre ``x``, reach ``margin``) while
-
-        |x - x_made| + (D_end - D_made) + margin <= margin_made + skin,
-
-    with ``D`` the sum of the steps' bounds on how far any grain moves
-    (``drift[0]`` before this step, ``drift[1]`` this step's bound, so
-    ``D_end`` covers this step). Every grain the fresh search would find
-    within ``margin`` was then within the list's reach, so the list is a
-    superset of it; :func:`slice_wake` tests exact geometry, and its ties
-    go by grain index, so the wake factors are those of a fresh search.
-    Burying grains are filtered by their state now. ``skin <= 0`` or an
-    empty cache (``counts`` with no rows) always searches afresh.
-
-    ``cache = (lists (N, cap) int64, counts (N, 2) int64 [makers, buriers;
-    -1 none], where (N, 3) [m], made (N, 2) [D_made, reach] [m], drift (2,)
-    [m])``, caller-owned (:func:`empty_wake_lists`). Returns what
-    :func:`wake_candidates` returns, in ``out``."""
-    lists, counts, where, made, drift = cache
+    (``lists``, a :func:`bedsim.neighbours.empty_lists` of the makers and,
+    after them, the burying grains taken in any state; ``drift``: see
+    :func:`bedsim.neighbours.list_serves`), searched afresh with the reach
+    ``margin + skin`` [m] only when the list may have gone stale. It holds
+    every grain a fresh search would find, :func:`slice_wake` tests exact
+    geometry and its ties go by grain index, so the wake factors are those
+    of a fresh search. Burying grains are filtered by their state now.
+    ``skin <= 0`` or a cache without rows searches afresh every time.
+    Returns what :func:`wake_candidates` returns, in ``out``."""
+    items, counts, _where, _made = lists
     if skin <= 0.0 or i >= counts.shape[0]:
         return wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes,
                                search, r_max, bury, cand, out)
-    d_end = drift[0] + drift[1]
-    ok = counts[i, 0] >= 0
-    if ok:
-        dx = min_image(x[0] - where[i, 0], sizes[3])
-        dy = min_image(x[1] - where[i, 1], sizes[4])
-        dz = x[2] - where[i, 2]
-        ok = math.sqrt(dx * dx + dy * dy + dz * dz) + (d_end - made[i, 0]) + margin <= made[i, 1]
-    if not ok:
+    last = out.shape[0] - 1
+    if not list_serves(i, x, margin, lists, drift, sizes):
         reach = margin + skin
         n = wake_candidates(i, x, r, reach, pos, radius, state, fixed, head, nxt, dims, sizes,
                             search, r_max, bury, cand, out, True)
-        last = out.shape[0] - 1
         nb = out[last] if n >= 0 else 0
-        if n < 0 or n + nb > lists.shape[1]:
+        if n < 0 or n + nb > items.shape[1]:
             counts[i, 0] = -1
             return wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
                                    sizes, search, r_max, bury, cand, out)
         for p in range(n):
-            lists[i, p] = out[p]
+            items[i, p] = out[p]
         for b in range(nb):
-            lists[i, n + b] = out[last - 1 - b]
-        counts[i, 0] = n
-        counts[i, 1] = nb
-        for q in range(3):
-            where[i, q] = x[q]
-        # the drift before this step: grains visited earlier in it have moved
-        made[i, 0] = drift[0]
-        made[i, 1] = reach
+            items[i, n + b] = out[last - 1 - b]
+        list_made(i, x, reach, n, nb, lists, drift)
     n = counts[i, 0]
     for p in range(n):
-        out[p] = lists[i, p]
-    last = out.shape[0] - 1
+        out[p] = items[i, p]
     nb = 0
     for b in range(counts[i, 1]):
-        j = lists[i, n + b]
+        j = items[i, n + b]
         if state[j] >= 4 or fixed[j]:
             out[last - 1 - nb] = j
             nb += 1

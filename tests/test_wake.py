@@ -151,11 +151,12 @@ def _run(sim, steps):
 
 
 @pytest.mark.parametrize("skin_d50", [0.1, 3.0])
-def test_cached_wake_lists_give_the_trajectories_of_fresh_searches(skin_d50):
-    # Each grain's wake list is kept between steps (a Verlet list with a
-    # skin); it must hold every grain a fresh search finds, so the run is
-    # bit-identical to one that searches afresh every time (skin 0). A skin
-    # of 3 D50 overflows many lists: they fall back to fresh searches.
+def test_kept_lists_give_the_trajectories_of_fresh_searches(skin_d50):
+    # Each grain's wake makers and the grains downstream of it are kept in
+    # lists between steps (Verlet lists with a skin); they must hold every
+    # grain a fresh search finds, so the run is bit-identical to one that
+    # searches afresh every time (skin 0). A skin of 3 D50 overflows many
+    # lists: they fall back to fresh searches.
     text = BED.replace("mean: 0.7}", "mean: 0.9}")
     fresh = sim_from_case_text(text)
     fresh.prm = fresh.prm._replace(wake_skin=0.0)
@@ -168,18 +169,23 @@ def test_cached_wake_lists_give_the_trajectories_of_fresh_searches(skin_d50):
             np.testing.assert_array_equal(x, y)
     stats = cached.stats_dict()
     assert stats["starts"] > 20 and stats["stops"] > 10  # burying grains come and go
-    made = int((cached.wake_lists[1][:, 0] >= 0).sum())  # grains holding a list now
-    if skin_d50 < 1.0:
-        assert made > 50
-    else:
-        assert made < 10  # (nearly) every list overflowed
+    # grains holding a list now: every grain looked at keeps its makers; the
+    # downstream lists of moving grains hold up to 96 grains, a few dozen
+    # in this short box (its wake search spans nearly the whole period)
+    for lists, least in zip(cached.kept[:2], (50, 10)):
+        made = int((lists[1][:, 0] >= 0).sum())
+        if skin_d50 < 1.0:
+            assert made > least
+        else:
+            assert made < 10  # (nearly) every list overflowed
 
 
 def test_a_wake_list_is_made_again_when_a_grain_may_have_come_in():
     # grain 0 rests on the floor; grain 1, far upstream, is outside its list.
     # Once the drift (the bound on how far any grain has moved) says grain 1
     # may have come within reach, the list is made afresh and holds it.
-    from bedsim.wake import empty_wake_lists, wake_list
+    from bedsim.neighbours import empty_lists
+    from bedsim.wake import wake_list
 
     sim = sim_from_yaml(
         "domain: {length: 0.3, width: 0.05}\n"
@@ -189,7 +195,7 @@ def test_a_wake_list_is_made_again_when_a_grain_may_have_come_in():
                     {"x": 0.02, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"}))
     g = sim.filled_grid()
     p = sim.prm
-    cache = empty_wake_lists(2)
+    lists, drift = empty_lists(2), np.zeros(2)
     cand = np.empty(8192, dtype=np.int64)
     out = np.empty(4096, dtype=np.int64)
     skin = 0.01
@@ -197,7 +203,7 @@ def test_a_wake_list_is_made_again_when_a_grain_may_have_come_in():
     def makers():
         n = wake_list(0, sim.pos[0], sim.radius[0], 1e-4, sim.pos, sim.radius, sim.state,
                       sim.fixed, g.head, g.nxt, g.dims, g.sizes, p.wake_search, p.r_max, p.bury,
-                      skin, cache, cand, out)
+                      skin, lists, drift, cand, out)
         return set(out[:n].tolist())
 
     search = p.wake_search + sim.radius[0]
@@ -206,7 +212,7 @@ def test_a_wake_list_is_made_again_when_a_grain_may_have_come_in():
     sim.pos[1, 0] = 0.15 - search + 0.002  # it came within the search ...
     g = sim.filled_grid()
     assert makers() == set()  # ... but the drift says nothing moved: the list serves
-    cache[4][0] += 0.13  # the bound on the distance moved since
+    drift[0] += 0.13  # the bound on the distance moved since
     assert makers() == {1}
 
 
