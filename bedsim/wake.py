@@ -256,7 +256,14 @@ def section_ratio(xface, zk, j, hw, pos, length, search):
         return np.inf, 0.0, 0.0
     hp = dz + hw
     ld = xface - pos[j, 0]
-    ld -= length * math.floor(ld / length)
+    # wrapped into [0, L) without a division: the face point lies within
+    # r of the box and j inside it, so at most two periods away
+    if ld < 0.0:
+        ld += length
+        if ld < 0.0:
+            ld += length
+    elif ld >= length:
+        ld -= length
     if ld <= 0.0 or ld > search:
         return np.inf, 0.0, 0.0
     return ld / hp, ld, hp

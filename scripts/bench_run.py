@@ -4,9 +4,12 @@ Measures, for configs/paper_mixed.yaml (1100 grains of the paper's lognormal
 mixture, L = 0.20 m, W = 0.05 m; synthetic forcing, intensity 0.29, integral
 time 0.1 s, u_bar = 0.70 m/s, tau* about 0.12):
 
-- simulated seconds per wall second and grain-steps per second (median of R
-  repetitions of a stretch of simulated time, after a warm-up that compiles
-  the kernels and lets the first transient pass);
+- simulated seconds per wall second of one whole `bedsim run` of 5
+  simulated seconds (what the target asks for; `--no-whole` skips it);
+- simulated seconds per wall second and grain-steps per second over timed
+  stretches (median of R repetitions of a stretch of simulated time, after
+  a warm-up that compiles the kernels), at the case's dt and at the others
+  of `--dts`;
 - the mean fraction of grains in motion;
 - the share of the time per phase: the engine's phases from cycle counters
   inside the compiled step (bedsim.jit.cycles), and the per-frame work of
@@ -123,21 +126,24 @@ def main():
     ap.add_argument("--stretch", type=float, default=0.05, help="simulated seconds per repetition")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--warmup", type=float, default=0.02, help="simulated seconds before timing")
-    ap.add_argument("--full", action="store_true",
-                    help="also time one whole `bedsim run` of each bed (5 simulated s; "
-                         "about 5 and 7 minutes)")
-    ap.add_argument("--dts", default="1e-3,2e-3",
-                    help="larger time steps [s], comma-separated, timed on the paper bed over the "
-                         "same simulated stretches and forcing series (empty: none)")
+    ap.add_argument("--whole", action=argparse.BooleanOptionalAction, default=True,
+                    help="time one whole `bedsim run` of each bed (5 simulated s) at the case's "
+                         "dt, the measure the target asks for (about 1 minute at dt = 2 ms, "
+                         "10 at 0.1 ms)")
+    ap.add_argument("--dts", default="1e-4,1e-3,2e-3",
+                    help="time steps [s], comma-separated, timed on the paper bed over the "
+                         "same simulated stretches and one forcing series, sampled at the "
+                         "smallest (empty: none)")
     args = ap.parse_args()
-    full = (whole_run(), whole_run(["bed.count=3300"])) if args.full else None
-    base = measure([], args.stretch, args.repeats, args.warmup)
+    base = measure([], args.stretch, args.repeats, args.warmup)  # also warms the code cache
     deep = measure(["bed.count=3300"], args.stretch, args.repeats, args.warmup)
     ratio = base["rate"] / deep["rate"]
     case_dt = base["dt"]
-    larger = [(float(d), measure([f"time.dt={d}"], args.stretch, args.repeats, args.warmup,
-                                 sample_dt=case_dt))
-              for d in args.dts.split(",") if d.strip()]
+    full = (whole_run(), whole_run(["bed.count=3300"])) if args.whole else None
+    dts = [float(d) for d in args.dts.split(",") if d.strip()]
+    series_dt = min(dts + [case_dt]) if dts else case_dt
+    others = [(d, measure([f"time.dt={d}"], args.stretch, args.repeats, args.warmup,
+                          sample_dt=series_dt)) for d in dts]
     target = 0.2
     lines = [
         "# `bedsim run` benchmark (paper-size mixed bed)", "",
@@ -146,10 +152,32 @@ def main():
         f"{platform.python_version()}, numpy {np.__version__}",
         f"- Case: configs/paper_mixed.yaml (synthetic forcing, intensity 0.29, integral time 0.1 s), "
         f"tau* = {base['tau']:.3f}; dt = {case_dt:g} s",
-        f"- Timing: median of {args.repeats} stretches of {args.stretch} s simulated each, after "
-        f"{args.warmup} s of warm-up (compilation and the start-up transient), single thread, "
-        "shared noisy machine. The target asks for 5 simulated seconds: the stretches are short "
-        "so that `make bench` stays quick; `--full` adds one whole 5 s run of each bed.",
+        f"- Timing: single thread, shared noisy machine. Whole runs: one `bedsim run` of "
+        f"each bed (output frames included, from a built bed, start-up included). Stretches: "
+        f"median of {args.repeats} stretches of {args.stretch} s simulated each, after "
+        f"{args.warmup} s of warm-up (compilation and the start of the transient, with the "
+        "most grains moving), with the engine's cycle counters for the phases below.",
+        "",
+    ]
+    if full is not None:
+        (wall, sim_s), (wall_deep, _) = full
+        whole_ratio = wall_deep / wall
+        lines += [
+            f"One whole `bedsim run` of each bed ({sim_s:g} simulated s, frames every 0.01 s): "
+            f"paper size {wall:.1f} s wall, **{sim_s / wall:.3f} simulated s / wall s**; 3x "
+            f"deeper {wall_deep:.1f} s wall, {sim_s / wall_deep:.3f} simulated s / wall s "
+            f"({whole_ratio:.2f}x).",
+            "",
+            f"Target: at least {target} simulated s per wall s over 5 simulated s at the case's "
+            f"dt = {case_dt:g} s: **{'PASS' if sim_s / wall >= target else 'FAIL'}** "
+            f"({sim_s / wall:.3f}).",
+            f"Cost when only the buried layers grow (3x deeper bed, same box), whole runs: "
+            f"{whole_ratio:.2f}x; target within 1.5x: "
+            f"**{'PASS' if whole_ratio <= 1.5 else 'FAIL'}**.",
+            "",
+        ]
+    lines += [
+        "Timed stretches:",
         "",
         "| bed | grains (fixed) | simulated s / wall s | grain-steps / s | mean fraction moving "
         "| of them stopped in place |",
@@ -159,38 +187,29 @@ def main():
         lines.append(f"| {name} | {r['n']} ({r['fixed']}) | {r['rate']:.4f} | {r['grain_steps']:.3g} "
                      f"| {r['moving']:.3f} | {r['stopped']:.3f} |")
     lines += ["", "`stopped in place`: moving grains at zero speed at the output frames, jammed "
-              "grains that could not rest (README, Decisions: Jams); they count as moving."]
-    if full is not None:
-        (wall, sim_s), (wall_deep, _) = full
-        lines += ["", f"One whole `bedsim run` of each bed ({sim_s:g} simulated s, frames every "
-                  f"0.01 s, from a built bed; one run each, start-up included): paper size "
-                  f"{wall:.0f} s wall, {sim_s / wall:.4f} simulated s / wall s; 3x deeper "
-                  f"{wall_deep:.0f} s wall, {sim_s / wall_deep:.4f} simulated s / wall s "
-                  f"({wall_deep / wall:.2f}x)."]
-    lines += [
-        "",
-        f"Target: at least {target} simulated s per wall s at the case's dt = {case_dt:g} s: "
-        f"**{'PASS' if base['rate'] >= target else 'FAIL'}** ({base['rate']:.4f}).",
-        f"Cost when only the buried layers grow (3x deeper bed, same box): {ratio:.2f}x slower; "
-        f"target within 1.5x: **{'PASS' if ratio <= 1.5 else 'FAIL'}**.",
-    ]
-    if larger:
+              "grains that could not rest (README, Decisions: Jams); they count as moving.",
+              "",
+              f"Over the stretches (the start-up transient, more grains moving than later): "
+              f"{base['rate']:.4f} simulated s / wall s "
+              f"({'at or above' if base['rate'] >= target else 'below'} the target's {target}); "
+              f"the 3x deeper bed {ratio:.2f}x slower "
+              f"(**{'PASS' if ratio <= 1.5 else 'FAIL'}** within 1.5x)."]
+    if others:
         lines += [
             "",
-            "The same stretches of the paper bed at larger time steps (`--set time.dt=...`; the "
-            f"forcing still sampled every {case_dt:g} s, so the series is the same). What the "
-            "larger step costs in accuracy (flux, grains moving, overlaps, jams, against "
-            f"dt = {case_dt:g} s and against the chaotic divergence of two runs) is measured by "
+            "The same stretches of the paper bed at other time steps (`--set time.dt=...`; the "
+            f"forcing sampled every {series_dt:g} s for all of them, so they see one series). "
+            "What the step costs in accuracy (flux, grains moving, overlaps, jams, against "
+            "dt = 1e-4 s and against the chaotic divergence of two runs) is measured by "
             "`make bench-dt` in benchmarks/dt.md.",
             "",
-            "| dt [s] | simulated s / wall s | speed-up | mean fraction moving | ms per step "
-            f"| target {target} |",
-            "|---:|---:|---:|---:|---:|---|",
+            "| dt [s] | simulated s / wall s | speed-up | mean fraction moving | ms per step |",
+            "|---:|---:|---:|---:|---:|",
         ]
-        for d, r in [(case_dt, base)] + larger:
-            lines.append(f"| {d:g} | {r['rate']:.4f} | {r['rate'] / base['rate']:.1f}x | "
-                         f"{r['moving']:.3f} | {1e3 * r['wall'] / r['counts']['steps']:.3g} | "
-                         f"{'PASS' if r['rate'] >= target else 'FAIL'} |")
+        ref = others[0][1]["rate"]
+        for d, r in others:
+            lines.append(f"| {d:g} | {r['rate']:.4f} | {r['rate'] / ref:.1f}x | "
+                         f"{r['moving']:.3f} | {1e3 * r['wall'] / r['counts']['steps']:.3g} |")
     lines += [
         "",
         "Share of the wall time per phase (indented rows are parts of the row above them; "

@@ -23,6 +23,16 @@ time: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}
 """
 
 
+def still_scene(length, *rows):
+    """A scene of explicit grains under a steady 0.5 m/s in a box of this
+    length [m] (width 0.05 m)."""
+    return sim_from_yaml(
+        f"domain: {{length: {length}, width: 0.05}}\n"
+        "forcing: {kind: constant, mean: 0.5}\n"
+        "time: {dt: 1.0e-4, duration: 0.01}\n"
+        + particles(*rows))
+
+
 def shading(sim, i):
     """Wake factors and maker codes of grain ``i`` from the engine's kernels."""
     g = sim.filled_grid()
@@ -101,12 +111,10 @@ def test_wake_factors_and_buried_slices_match_brute_force(mode):
 
 
 def test_a_grain_below_a_resting_grain_feels_no_flow():
-    sim = sim_from_yaml(
-        "domain: {length: 0.05, width: 0.05}\n"
-        "forcing: {kind: constant, mean: 0.5}\n"
-        "time: {dt: 1.0e-4, duration: 0.01}\n"
-        + particles({"x": 0.02, "y": 0.02, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
-                    {"x": 0.02, "y": 0.02, "z": 0.0075, "diameter": 0.005, "fixed": "true"}))
+    sim = still_scene(
+        0.05,
+        {"x": 0.02, "y": 0.02, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+        {"x": 0.02, "y": 0.02, "z": 0.0075, "diameter": 0.005, "fixed": "true"})
 
     def drag_x():
         fac, mk = shading(sim, 0)
@@ -187,12 +195,10 @@ def test_a_wake_list_is_made_again_when_a_grain_may_have_come_in():
     from bedsim.neighbours import empty_lists
     from bedsim.wake import wake_list
 
-    sim = sim_from_yaml(
-        "domain: {length: 0.3, width: 0.05}\n"
-        "forcing: {kind: constant, mean: 0.5}\n"
-        "time: {dt: 1.0e-4, duration: 0.01}\n"
-        + particles({"x": 0.15, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
-                    {"x": 0.02, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"}))
+    sim = still_scene(
+        0.3,
+        {"x": 0.15, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+        {"x": 0.02, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"})
     g = sim.filled_grid()
     p = sim.prm
     lists, drift = empty_lists(2), np.zeros(2)
@@ -222,15 +228,13 @@ def test_tied_wake_makers_go_to_the_smaller_index_whatever_their_order():
     # mirrored, lie above the face points of the eight middle slices, which
     # either buries. The smaller index must win each tie, so the answer does
     # not depend on the order of the candidates.
-    sim = sim_from_yaml(
-        "domain: {length: 0.2, width: 0.05}\n"
-        "forcing: {kind: constant, mean: 0.5}\n"
-        "time: {dt: 1.0e-4, duration: 0.01}\n"
-        + particles({"x": 0.10, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
-                    {"x": 0.09, "y": 0.026, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
-                    {"x": 0.09, "y": 0.024, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
-                    {"x": 0.0975, "y": 0.0255, "z": 0.0065, "diameter": 0.002, "fixed": "true"},
-                    {"x": 0.0975, "y": 0.0245, "z": 0.0065, "diameter": 0.002, "fixed": "true"}))
+    sim = still_scene(
+        0.2,
+        {"x": 0.10, "y": 0.025, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+        {"x": 0.09, "y": 0.026, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+        {"x": 0.09, "y": 0.024, "z": 0.0025, "diameter": 0.005, "fixed": "true"},
+        {"x": 0.0975, "y": 0.0255, "z": 0.0065, "diameter": 0.002, "fixed": "true"},
+        {"x": 0.0975, "y": 0.0245, "z": 0.0065, "diameter": 0.002, "fixed": "true"})
     p = sim.prm
     ns = len(sim.zeta)
     answers = []
