@@ -84,10 +84,11 @@ zeroed (``STAT_EVENT_CAP`` counts these)."""
 # counters. They are for the benchmark report only (bedsim.jit.cycles) and
 # never reach an output file, which must not depend on the machine.
 (PHASE_GRID, PHASE_REST, PHASE_MOVING, PHASE_WAKE, PHASE_SUPPORTS, PHASE_INTEGRATE,
- PHASE_COLLIDE, PHASE_SETTLE, N_COUNTERS) = range(N_STATS, N_STATS + 9)
+ PHASE_COLLIDE, PHASE_IMPACT, PHASE_SETTLE, N_COUNTERS) = range(N_STATS, N_STATS + 10)
 PHASE_NAMES = ("cell list and slack", "resting grains (verdicts, thresholds, starts)",
                "moving grains (all of advance)", "  wake search", "  support selection",
                "  integration (RK4, projection, contact loss)", "  collision search",
+               "  impacts (exact contact state, response, new contacts)",
                "  coming to rest and cache invalidation at the step's ends")
 
 STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_impacts",
@@ -669,11 +670,12 @@ def downstream(i, x, r, margin, pos, head, nxt, dims, sizes, prm, lists, drift, 
     """The grains of :func:`_downstream_box` (``cand[:m]``, ``m`` returned,
     -1 on overflow), from grain ``i``'s list kept between steps while it
     serves (:func:`bedsim.neighbours.list_serves`; made with the reach
-    ``margin + wake_skin``, the grains inside that box only). It holds every
+    ``margin + wake_skin``, the grains inside that box only; searched afresh
+    as :func:`bedsim.wake.wake_list` is). It holds every
     grain inside the fresh search's box, the only ones
     :func:`invalidate_wake` acts on."""
     items, counts, _where, _made = lists
-    if prm.wake_skin <= 0.0 or i >= counts.shape[0]:
+    if prm.wake_skin <= 0.0 or i >= counts.shape[0] or drift[1] > 0.5 * prm.wake_skin:
         return _downstream_box(x, r, margin, prm, head, nxt, dims, sizes, cand)
     if not list_serves(i, x, margin, lists, drift, sizes):
         reach = margin + prm.wake_skin
@@ -1297,7 +1299,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
         s_col, j_col = earliest_collision(i, x0, v0, tt, s_loss, x1, v1, sups, k, wc, nwc,
                                           pos, vel, radius, vol, state, fixed, head, nxt, dims,
                                           sizes, useries, zeta, area, prm, slack, scr, xs, vs, lam)
-        stats[PHASE_COLLIDE] += cycles() - c1
+        c2 = cycles()
+        stats[PHASE_COLLIDE] += c2 - c1
         if s_col <= s_loss and j_col != NONE:
             zero_loss = False
             if s_col == 0.0 and j_col == last_zero and (forced == j_col
@@ -1414,6 +1417,7 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
                 # back yet, so the grain stays as it was at the start
                 stats[STAT_REFUSED] += 1
                 return
+            stats[PHASE_IMPACT] += cycles() - c2
             if h <= 0.0:
                 capped = False
                 break

@@ -151,10 +151,12 @@ def wake_list(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes
     every grain a fresh search would find, :func:`slice_wake` tests exact
     geometry and its ties go by grain index, so the wake factors are those
     of a fresh search. Burying grains are filtered by their state now.
-    ``skin <= 0`` or a cache without rows searches afresh every time.
+    ``skin <= 0``, a cache without rows, or a step whose bound on how far a
+    grain moves exceeds half the skin searches afresh.
     Returns what :func:`wake_candidates` returns, in ``out``."""
     items, counts, _where, _made = lists
-    if skin <= 0.0 or i >= counts.shape[0]:
+    if skin <= 0.0 or i >= counts.shape[0] or drift[1] > 0.5 * skin:
+        # (a list would not outlive a step this long: search the smaller reach)
         return wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes,
                                search, r_max, bury, cand, out)
     last = out.shape[0] - 1
