@@ -359,6 +359,13 @@ def classify_rest(pos, radius, n, head, nxt, dims, sizes, r_max, tol, state, nco
 @jit
 def count_contacts(pos, radius, n, head, nxt, dims, sizes, r_max, tol, out):
     """Touching neighbours of every grain (the floor counted as one) into
-    ``out`` (n,). Returns -1, or the first grain whose buffers overflowed."""
-    scratch_state = np.empty(n, dtype=np.int8)
-    return classify_rest(pos, radius, n, head, nxt, dims, sizes, r_max, tol, scratch_state, out)
+    ``out`` (n,). Returns -1, or the first grain whose buffers overflowed.
+    (The contacts of :func:`classify_rest` without its locked test, which
+    costs most of it: this runs at every output frame.)"""
+    bufs = contact_buffers()
+    for i in range(n):
+        k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
+        if k < 0:
+            return i
+        out[i] = k
+    return -1

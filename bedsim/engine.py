@@ -1668,12 +1668,13 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
 
 @jit
 def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes, useries, zeta,
-                  area, prm, ur2_sum, u02_sum):
+                  area, prm, ur2_sum, u02_sum, kept):
     """Add each grain's ``U_r^2`` (Eq. 4 over its slices, wake included) and
-    ``U_0^2 = u(x, t)^2`` to the running sums."""
+    ``U_0^2 = u(x, t)^2`` to the running sums. ``kept``: the lists kept
+    between steps (:func:`empty_kept_lists`), between two steps."""
     n = pos.shape[0]
-    scr = make_scratch(zeta.shape[0], empty_kept_lists(0))
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, _wl = scr
+    scr = make_scratch(zeta.shape[0], kept)
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, wl = scr
     force = np.empty(3)
     if fill(pos, n, head, nxt, dims, sizes) >= 0:
         return
@@ -1686,9 +1687,9 @@ def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes
             continue  # every slice sees U_xr = 0: U_r^2 = 0
         nwc = 0
         if prm.wake_on:
-            nwc = max(0, wake_candidates(i, pos[i], radius[i], 0.0, pos, radius, state, fixed,
-                                         head, nxt, dims, sizes,
-                                         prm.wake_search, prm.r_max, prm.bury, cand, wc))
+            nwc = max(0, wake_list(i, pos[i], radius[i], 0.0, pos, radius, state, fixed, head,
+                                   nxt, dims, sizes, prm.wake_search, prm.r_max, prm.bury,
+                                   prm.wake_skin, wl[0], wl[2], cand, wc))
         wake_factors(pos[i], radius[i], wc, nwc, pos, radius, zeta, prm, fac, mk, rt)
         ur2 = drag_force(u, vel[i], radius[i], fac, mk, vel, area, prm.rho_f, prm.mu, prm.u_bar,
                          prm.wake_on, prm.curve, prm.cd_const, force)

@@ -160,7 +160,8 @@ class Simulation:
         g = self.grid
         engine.sample_hiding(self.time, self.pos, self.vel, self.radius, self.vol, self.state,
                              self.fixed, g.head, g.nxt, g.dims, g.sizes, self.forcing.u,
-                             self.zeta, self.area, self.prm, self.ur2_sum, self.u02_sum)
+                             self.zeta, self.area, self.prm, self.ur2_sum, self.u02_sum,
+                             self.kept)
         self.hiding_samples += 1
 
     def hiding_ratio(self):

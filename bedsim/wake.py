@@ -214,6 +214,19 @@ def keep_shading(x, r, margin, cand, n, pos, radius, width):
 
 
 @jit
+def _may_cover(j, x, r, pos, radius, length, width):
+    """Can grain ``j`` lie above a face point of a grain of radius ``r`` at
+    ``x`` (the points lie within ``x - r <= x' <= x``, at ``y``, below the
+    grain's top)? A cheap test before :func:`lies_above` for each slice."""
+    rj = radius[j]
+    if abs(min_image(pos[j, 1] - x[1], width)) >= rj:
+        return False
+    if abs(min_image(pos[j, 0] - (x[0] - 0.5 * r), length)) >= rj + 0.5 * r:
+        return False
+    return pos[j, 2] + rj > x[2] - r
+
+
+@jit
 def fully_buried(i, x, r, pos, radius, state, fixed, head, nxt, dims, sizes, zeta, r_max):
     """Is every slice of grain ``i`` (centre ``x``, radius ``r``) buried, a
     resting or fixed grain above each face point? Scans the cells above
@@ -235,7 +248,8 @@ def fully_buried(i, x, r, pos, radius, state, fixed, head, nxt, dims, sizes, zet
             for jx in range(cx):
                 j = head[(iz * ny + iy) * nx + (x0 + jx) % nx]
                 while j >= 0:
-                    if j != i and (state[j] >= 4 or fixed[j]):
+                    if j != i and (state[j] >= 4 or fixed[j]) and _may_cover(
+                            j, x, r, pos, radius, sizes[3], sizes[4]):
                         for k in range(ns):
                             if not done[k] and lies_above(j, face[k], x[1], x[2] + r * zeta[k],
                                                           pos, radius, sizes[3], sizes[4]):
