@@ -3,11 +3,11 @@
 #   make test   run the test suite
 #   make bench  write the benchmark reports under benchmarks/
 #   make bench-dt  speed against error of the time step (benchmarks/dt.md;
-#               about 25 minutes on one core)
+#               8 members, 2 at a time: about 35 minutes on two cores)
 #   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
 #               still water, tilt tests before and after, analysis into
 #               docs/figures/paper_mixed, and the tilt test of a dynamically
-#               built bed (about 6 minutes on one core)
+#               built bed (about 4 minutes on one core)
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -46,10 +46,12 @@ bench: env
 	$(PY) scripts/compare_bed_methods.py --out benchmarks/bed_methods.md
 
 bench-dt: env
-	$(PY) scripts/bench_dt.py --out benchmarks/dt.md
+	$(PY) scripts/bench_dt.py --dts 1e-4,5e-4,1e-3,2e-3 --members 8 --jobs 2 --out benchmarks/dt.md
 
 # The paper's pocket-angle experiment ("Hiding and pocket friction angles"):
 # the bed under the turbulent series, then still water until every grain rests.
+# The dynamic bed drops its grains at dt = 0.1 ms, the step its builder was
+# compared with the geometric one at (benchmarks/bed_methods.md).
 paper-figures: env
 	mkdir -p $(PAPER) $(FIGS)
 	$(BEDSIM) build-bed configs/paper_mixed.yaml -o $(PAPER)/bed.nc
@@ -59,7 +61,8 @@ paper-figures: env
 	    --set forcing.mean=0 --set time.duration=2.0 --set time.output_interval=0.1
 	$(BEDSIM) tilt-test $(PAPER)/bed.nc -o $(PAPER)/tilt_before.nc
 	$(BEDSIM) tilt-test $(PAPER)/settle.nc -o $(PAPER)/tilt_after.nc
-	$(BEDSIM) build-bed configs/paper_mixed.yaml --set bed.method=dynamic -o $(PAPER)/bed_dynamic.nc
+	$(BEDSIM) build-bed configs/paper_mixed.yaml --set bed.method=dynamic --set time.dt=1.0e-4 \
+	    -o $(PAPER)/bed_dynamic.nc
 	$(BEDSIM) tilt-test $(PAPER)/bed_dynamic.nc -o $(PAPER)/tilt_dynamic.nc
 	$(BEDSIM) analyze $(PAPER)/run.nc --tilt-before $(PAPER)/tilt_before.nc \
 	    --tilt-after $(PAPER)/tilt_after.nc -o $(FIGS)

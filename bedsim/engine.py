@@ -52,10 +52,9 @@ from .geometry import min_image
 from .jit import cycles, jit
 from .motion import (constrained_accel, project_onto_supports, remove_normal_velocity,
                      support_normal, tangential_mass)
-from .neighbours import LIST_CAP, empty_lists, fill, gather, gather_box, list_made, list_serves
-from .wake import (buried_code, drag_force, fully_buried, is_buried,
-                   keep_shading, lies_above, section_ratio, slice_wake, wake_candidates,
-                   wake_list)
+from .neighbours import fill, gather, gather_box
+from .wake import (buried_code, drag_force, fully_buried, is_buried, lies_above, section_ratio,
+                   slice_wake, wake_candidates)
 
 NONE = -2
 """Empty support slot."""
@@ -102,20 +101,8 @@ STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_
 # ---------------------------------------------------------------------------
 
 @jit
-def empty_kept_lists(n):
-    """The lists kept between steps for ``n`` grains (all empty): ``(makers,
-    downstream, drift)``, each of the first two a
-    :func:`bedsim.neighbours.empty_lists`: the wake makers and burying
-    grains of :func:`bedsim.wake.wake_list`, and the grains whose wake a
-    grain can make (:func:`downstream`); ``drift`` (2,) [m], see
-    :func:`bedsim.neighbours.list_serves`. Results never depend on them."""
-    return empty_lists(n), empty_lists(n), np.zeros(2)
-
-
-@jit
-def make_scratch(ns, kept):
-    """Buffers one grain's work needs (reused across grains), and the
-    caller's kept lists (:func:`empty_kept_lists`)."""
+def make_scratch(ns):
+    """Buffers one grain's work needs (reused across grains)."""
     cand = np.empty(8192, dtype=np.int64)
     wc = np.empty(4096, dtype=np.int64)
     idx = np.empty(MAXC, dtype=np.int64)
@@ -125,7 +112,7 @@ def make_scratch(ns, kept):
     mk = np.empty(ns, dtype=np.int64)
     rt = np.empty(ns)
     wk = np.empty((11, 3))  # RK4 stages: 4 accelerations, 4 velocities, state, velocity, force
-    return cand, wc, idx, nrm, dinv, fac, mk, rt, wk, kept
+    return cand, wc, idx, nrm, dinv, fac, mk, rt, wk
 
 
 # ---------------------------------------------------------------------------
@@ -207,7 +194,7 @@ def rk4(i, x0, v0, t, h, sups, k, wc, nwc, pos, vel, radius, vol, useries, zeta,
         scr, x1, v1, lam):
     """One classical RK4 step of size ``h`` [s] from (x0, v0) on fixed
     supports; the end state (not yet projected) in (x1, v1)."""
-    _c, _w, _i, nrm, dinv, fac, mk, rt, wk, _wl = scr
+    _c, _w, _i, nrm, dinv, fac, mk, rt, wk = scr
     ka = wk[0:4]
     kv = wk[4:8]
     xs = wk[8]
@@ -251,7 +238,7 @@ def settle_on_supports(i, x, v, t, sups, k, wc, nwc, pos, vel, radius, vol, user
                        area, prm, scr, lam):
     """Project (x, v) onto the supports and return the smallest normal force
     there [N] (``inf`` without supports)."""
-    _c, _w, _i, nrm, dinv, fac, mk, rt, wk, _wl = scr
+    _c, _w, _i, nrm, dinv, fac, mk, rt, wk = scr
     if k == 0:
         return np.inf
     onto_supports(i, x, v, sups, k, pos, radius, prm, nrm)
@@ -517,7 +504,7 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     ``step`` is the current step number; ``looked`` records when each grain
     was last evaluated and the contacts it had; a grain whose shading alone
     changed since (``WAKE``) keeps those contacts and its locked test."""
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, wl = scr
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
     stats[STAT_REST_EVALS] += 1
     x = pos[i]
     r = radius[i]
@@ -549,8 +536,9 @@ def evaluate_rest(i, t, pos, vel, radius, vol, state, fixed, head, nxt, dims, si
     state[i] = 4
     moving_maker = False
     if prm.drag_on and prm.wake_on:
-        nwc = wake_list(i, x, r, slack, pos, radius, state, fixed, head, nxt, dims, sizes,
-                        prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl[0], wl[2], cand, wc)
+        nwc = wake_candidates(i, x, r, slack, pos, radius, state, fixed, head, nxt, dims, sizes,
+                              prm.wake_search,
+                              prm.r_max, prm.bury, cand, wc)
         if nwc < 0:
             return True, -1
         slice_wake(x, r, wc, nwc, pos, radius, zeta, prm.length, prm.width, prm.wake_search,
@@ -654,69 +642,22 @@ def invalidate_below(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, s
 
 
 @jit
-def _downstream_box(x, r, margin, prm, head, nxt, dims, sizes, cand):
-    """Grains in the cells that cover the box where grain of radius ``r`` at
-    ``x`` can make a wake, widened by ``margin`` [m]: a grain j it shades has
-    its face 0 < l_d <= search downstream of it and a slice within r of its
-    height, so |z_j - z| < r + r_j."""
-    return gather_box(x[0] - margin, x[0] + prm.wake_search + prm.r_max + margin,
-                      x[1] - r - margin, x[1] + r + margin,
-                      x[2] - r - prm.r_max - margin, x[2] + r + prm.r_max + margin,
-                      head, nxt, dims, sizes, cand)
-
-
-@jit
-def downstream(i, x, r, margin, pos, head, nxt, dims, sizes, prm, lists, drift, cand):
-    """The grains of :func:`_downstream_box` (``cand[:m]``, ``m`` returned,
-    -1 on overflow), from grain ``i``'s list kept between steps while it
-    serves (:func:`bedsim.neighbours.list_serves`; made with the reach
-    ``margin + wake_skin``, the grains inside that box only; searched afresh
-    as :func:`bedsim.wake.wake_list` is). It holds every
-    grain inside the fresh search's box, the only ones
-    :func:`invalidate_wake` acts on."""
-    items, counts, _where, _made = lists
-    if prm.wake_skin <= 0.0 or i >= counts.shape[0] or drift[1] > 0.5 * prm.wake_skin:
-        return _downstream_box(x, r, margin, prm, head, nxt, dims, sizes, cand)
-    if not list_serves(i, x, margin, lists, drift, sizes):
-        reach = margin + prm.wake_skin
-        m = _downstream_box(x, r, reach, prm, head, nxt, dims, sizes, cand)
-        if m < 0:
-            counts[i, 0] = -1
-            return m
-        span = prm.wake_search + prm.r_max + 2.0 * reach
-        n = 0
-        for p in range(m):
-            j = cand[p]
-            fwd = pos[j, 0] - x[0] + reach
-            fwd -= prm.length * math.floor(fwd / prm.length)
-            if (j == i or (span < prm.length and fwd > span)
-                    or abs(min_image(pos[j, 1] - x[1], prm.width)) > r + reach
-                    or abs(pos[j, 2] - x[2]) > r + prm.r_max + reach):
-                continue
-            if n == LIST_CAP:
-                counts[i, 0] = -1
-                return _downstream_box(x, r, margin, prm, head, nxt, dims, sizes, cand)
-            items[i, n] = j
-            n += 1
-        list_made(i, x, reach, n, 0, lists, drift)
-    n = counts[i, 0]
-    for p in range(n):
-        cand[p] = items[i, p]
-    return n
-
-
-@jit
 def invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
-                    makers, ratios, cand, kept):
+                    makers, ratios, cand):
     """Drop the cached verdicts of resting grains downstream whose wake grain
     ``i`` (where it is now) makes or now beats (a smaller ``l_d / h_p`` on some
-    slice): only their drag can have changed. ``kept``: the lists kept
-    between steps (:func:`empty_kept_lists`; one without rows: search)."""
+    slice): only their drag can have changed."""
     if not (prm.drag_on and prm.wake_on):
         return
+    x = pos[i]
     r = radius[i]
-    # the slack covers where it made j's wake one step ago
-    m = downstream(i, pos[i], r, slack, pos, head, nxt, dims, sizes, prm, kept[1], kept[2], cand)
+    # a grain j it shades has its face 0 < l_d <= search downstream of it
+    # and a slice within r of its height, so |z_j - z| < r + r_j; the slack
+    # covers where it made j's wake one step ago
+    m = gather_box(x[0] - slack, x[0] + prm.wake_search + prm.r_max + slack,
+                   x[1] - r - slack, x[1] + r + slack,
+                   x[2] - r - prm.r_max - slack, x[2] + r + prm.r_max + slack,
+                   head, nxt, dims, sizes, cand)
     if m < 0:
         for j in range(valid.shape[0]):
             valid[j] = STALE
@@ -1111,7 +1052,7 @@ def _neighbours_changed(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm
     invalidate_below(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
                      makers, cand)
     invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
-                    makers, ratios, cand, empty_kept_lists(0))
+                    makers, ratios, cand)
 
 
 @jit
@@ -1134,7 +1075,7 @@ def _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, rat
               dims, sizes, useries, zeta, area, prm, slack, scr, stats):
     """A slow grain comes to rest where it is if its contacts (slow
     neighbours included) can balance its load at zero velocity."""
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, wl = scr
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
     r = radius[i]
     # contacts within ten tolerances: a located impact can leave a gap just
     # over one (a slow approach), and a jammed grain must still find it
@@ -1144,9 +1085,9 @@ def _try_rest(i, t, pos, vel, radius, vol, state, fixed, sup, valid, makers, rat
         return False
     nwc = 0
     if prm.drag_on and prm.wake_on:
-        nwc = max(0, wake_list(i, pos[i], r, slack, pos, radius, state, fixed, head, nxt, dims,
-                               sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl[0],
-                               wl[2], cand, wc))
+        nwc = max(0, wake_candidates(i, pos[i], r, slack, pos, radius, state, fixed, head, nxt,
+                                     dims, sizes,
+                                     prm.wake_search, prm.r_max, prm.bury, cand, wc))
     force = np.empty(3)
     lam = np.empty(MAXC)
     grain_force(i, pos[i], np.zeros(3), t, wc, nwc, pos, vel, radius, vol, useries, zeta, area,
@@ -1179,7 +1120,7 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
             dims, sizes, useries, zeta, area, prm, slack, scr, crossing, stats):
     """Advance moving grain ``i`` from ``t`` over one step, handling every
     event inside it in time order."""
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, wl = scr
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
     r = radius[i]
     x0 = pos[i].copy()
     v0 = vel[i].copy()
@@ -1229,11 +1170,8 @@ def advance(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, makers, r
             moved = math.sqrt((x0[0] - wc_x[0]) ** 2 + (x0[1] - wc_x[1]) ** 2
                               + (x0[2] - wc_x[2]) ** 2) if wc_margin >= 0.0 else 0.0
             if wc_margin < 0.0 or moved + margin > wc_margin:
-                nwc = wake_list(i, x0, r, margin, pos, radius, state, fixed, head, nxt, dims,
-                                sizes, prm.wake_search, prm.r_max, prm.bury, prm.wake_skin, wl[0],
-                                wl[2], cand, wc)
-                if nwc > 0:
-                    nwc = keep_shading(x0, r, margin, wc, nwc, pos, radius, prm.width)
+                nwc = wake_candidates(i, x0, r, margin, pos, radius, state, fixed, head, nxt,
+                                      dims, sizes, prm.wake_search, prm.r_max, prm.bury, cand, wc)
                 wc_margin = margin
                 for q in range(3):
                     wc_x[q] = x0[q]
@@ -1495,7 +1433,7 @@ def _finish_step(i, t, x_start, x0, v0, sups, k, pos, vel, radius, vol, state, f
         invalidate_around(pos[i], r, pos, radius, state, head, nxt, dims, sizes, prm, slack,
                           valid, cand)
     invalidate_wake(i, pos, radius, state, head, nxt, dims, sizes, zeta, prm, slack, valid,
-                    makers, ratios, cand, scr[9])
+                    makers, ratios, cand)
 
 
 @jit
@@ -1505,7 +1443,7 @@ def begin_motion(i, u, kt, pos, vel, radius, vol, state, sup, valid, makers, rat
     ``u``) begins to move from rest on the supports :func:`select_supports`
     picks; the contacts and slice factors are those :func:`evaluate_rest`
     left in the scratch."""
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, _wl = scr
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
     force = np.empty(3)
     _rest_force(i, u, pos, vel, radius, vol, area, prm, fac, mk, force)
     best = np.empty(2, dtype=np.int64)
@@ -1587,13 +1525,11 @@ def step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, 
 @jit
 def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi,
               makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm, crossing, stats,
-              looked, kept):
+              looked):
     """Advance ``nsteps`` steps from step number ``step0`` (t = step0 dt).
     Returns ``(steps_done, code)``; code ``GRID_OVERFLOW`` asks Python for a
-    taller cell grid before going on. ``kept``: the lists kept between
-    steps (:func:`empty_kept_lists`), from call to call."""
-    scr = make_scratch(zeta.shape[0], kept)
-    drift = kept[2]
+    taller cell grid before going on."""
+    scr = make_scratch(zeta.shape[0])
     n = pos.shape[0]
     for s in range(nsteps):
         t = (step0 + s) * prm.dt
@@ -1601,7 +1537,6 @@ def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid
         if fill(pos, n, head, nxt, dims, sizes) >= 0:
             return s, GRID_OVERFLOW
         slack = _slack(vel, state, fixed, prm)
-        drift[1] = slack
         stats[PHASE_GRID] += cycles() - c0
         for i in range(n):
             if fixed[i]:
@@ -1609,8 +1544,6 @@ def run_steps(nsteps, step0, pos, vel, radius, vol, state, fixed, sup, xu, valid
             step_grain(i, t, pos, vel, radius, vol, state, fixed, sup, xu, valid, u_lo, u_hi,
                        makers, ratios, head, nxt, dims, sizes, useries, zeta, area, prm, slack,
                        scr, crossing, stats, step0 + s, looked)
-        drift[0] += slack
-        drift[1] = 0.0
         stats[STAT_STEPS] += 1
     return nsteps, OK
 
@@ -1622,8 +1555,8 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
     """States at t = 0 without moving anything: grains with a velocity are
     moving (on the supports they touch), the rest are tested as resting
     grains (and start moving if their contacts cannot hold them)."""
-    scr = make_scratch(zeta.shape[0], empty_kept_lists(0))
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, _wl = scr
+    scr = make_scratch(zeta.shape[0])
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
     n = pos.shape[0]
     for i in range(n):
         sup[i, 0] = NONE
@@ -1668,13 +1601,12 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
 
 @jit
 def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes, useries, zeta,
-                  area, prm, ur2_sum, u02_sum, kept):
+                  area, prm, ur2_sum, u02_sum):
     """Add each grain's ``U_r^2`` (Eq. 4 over its slices, wake included) and
-    ``U_0^2 = u(x, t)^2`` to the running sums. ``kept``: the lists kept
-    between steps (:func:`empty_kept_lists`), between two steps."""
+    ``U_0^2 = u(x, t)^2`` to the running sums."""
     n = pos.shape[0]
-    scr = make_scratch(zeta.shape[0], kept)
-    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk, wl = scr
+    scr = make_scratch(zeta.shape[0])
+    cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
     force = np.empty(3)
     if fill(pos, n, head, nxt, dims, sizes) >= 0:
         return
@@ -1687,9 +1619,9 @@ def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes
             continue  # every slice sees U_xr = 0: U_r^2 = 0
         nwc = 0
         if prm.wake_on:
-            nwc = max(0, wake_list(i, pos[i], radius[i], 0.0, pos, radius, state, fixed, head,
-                                   nxt, dims, sizes, prm.wake_search, prm.r_max, prm.bury,
-                                   prm.wake_skin, wl[0], wl[2], cand, wc))
+            nwc = max(0, wake_candidates(i, pos[i], radius[i], 0.0, pos, radius, state, fixed,
+                                         head, nxt, dims, sizes,
+                                         prm.wake_search, prm.r_max, prm.bury, cand, wc))
         wake_factors(pos[i], radius[i], wc, nwc, pos, radius, zeta, prm, fac, mk, rt)
         ur2 = drag_force(u, vel[i], radius[i], fac, mk, vel, area, prm.rho_f, prm.mu, prm.u_bar,
                          prm.wake_on, prm.curve, prm.cd_const, force)

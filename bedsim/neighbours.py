@@ -20,11 +20,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import math
-
 import numpy as np
 
-from .geometry import min_image
 from .jit import jit
 
 
@@ -150,59 +147,3 @@ def gather_box(x_lo, x_hi, y_lo, y_hi, z_lo, z_hi, head, nxt, dims, sizes, out):
                     count += 1
                     k = nxt[k]
     return count
-
-
-# ---------------------------------------------------------------------------
-# Lists kept between steps (Verlet lists)
-# ---------------------------------------------------------------------------
-
-LIST_CAP = 96
-"""Grains one kept list holds; a grain with more is searched afresh."""
-
-
-@jit
-def empty_lists(n):
-    """Kept lists for ``n`` grains, all empty: ``(items (n, LIST_CAP) int64,
-    counts (n, 2) int64 (two parts; -1: no list), where (n, 3) [m] the
-    grain's centre when its list was made, made (n, 2) [m] the drift then
-    and the list's reach)``."""
-    return (np.zeros((n, LIST_CAP), dtype=np.int64), np.full((n, 2), -1, dtype=np.int64),
-            np.zeros((n, 3)), np.zeros((n, 2)))
-
-
-@jit
-def list_serves(i, x, margin, lists, drift, sizes):
-    """Does grain ``i``'s kept list still hold every grain a fresh search
-    around ``x`` with reach ``margin`` [m] would find?
-
-    A list is made with reach ``R`` around where the grain then was,
-    ``x_made``. Every other grain has moved since by at most
-    ``D_end - D_made``, where ``D`` sums the steps' bounds on how far any
-    grain moves in a step (``drift[0]``: the sum before this step,
-    ``drift[1]``: this step's bound), so the list serves while
-
-        |x - x_made| + (drift[0] + drift[1] - D_made) + margin <= R.
-    """
-    _items, counts, where, made = lists
-    if counts[i, 0] < 0:
-        return False
-    dx = min_image(x[0] - where[i, 0], sizes[3])
-    dy = min_image(x[1] - where[i, 1], sizes[4])
-    dz = x[2] - where[i, 2]
-    moved = math.sqrt(dx * dx + dy * dy + dz * dz)
-    return moved + (drift[0] + drift[1] - made[i, 0]) + margin <= made[i, 1]
-
-
-@jit
-def list_made(i, x, reach, n0, n1, lists, drift):
-    """Record that grain ``i``'s list (parts of ``n0`` and ``n1`` grains)
-    was made around ``x`` with reach ``reach`` [m], in this step: grains
-    visited earlier in it have moved already, so its drift is the sum
-    before the step."""
-    _items, counts, where, made = lists
-    counts[i, 0] = n0
-    counts[i, 1] = n1
-    for q in range(3):
-        where[i, q] = x[q]
-    made[i, 0] = drift[0]
-    made[i, 1] = reach

@@ -15,10 +15,6 @@ from .drag import CURVE_CONSTANT, CURVE_STANDARD
 C_M = 0.5
 """Added-mass coefficient of a sphere (Auton 1987)."""
 
-WAKE_SKIN_D50 = 0.1
-"""Skin of the cached wake lists in units of D50 (bedsim.wake.wake_list): a
-list serves until its grain, or any other, may have moved this far."""
-
 Params = namedtuple("Params", [
     "rho_s",        # grain density [kg/m3]
     "rho_f",        # fluid density [kg/m3]
@@ -33,7 +29,6 @@ Params = namedtuple("Params", [
     "wake_offset",  # offset in erf((l_d - offset h_p) / (5 h_p)) (Eqs. 1-3)
     "wake_search",  # upstream search distance [m] = wake.search_d50 * D50
     "bury",         # 1: slices below a resting or fixed grain feel no flow (wake.buried)
-    "wake_skin",    # extra reach [m] of the cached wake lists (0: search afresh every time)
     "noslip",       # 1: exact rolling on two supports, 0: the paper's 7/5
     "restitution",  # e
     "st_crit",      # critical collision Stokes number
@@ -72,7 +67,6 @@ def make_params(case, *, d50, r_max, forcing):
         wake_offset=case.wake.offset,
         wake_search=case.wake.search_d50 * d50,
         bury=int(case.wake.buried == "sheltered"),
-        wake_skin=0.0 if case.engine.direct else WAKE_SKIN_D50 * d50,
         noslip=int(case.rolling.two_supports == "no-slip"),
         restitution=case.collisions.restitution,
         st_crit=case.collisions.critical_stokes,

@@ -82,7 +82,6 @@ class Simulation:
         self.ur2_sum = np.zeros(n)
         self.u02_sum = np.zeros(n)
         self.hiding_samples = 0
-        self.kept = engine.empty_kept_lists(n)  # lists kept between steps (speed only)
         self.step = 0
         self._cell = cell_size(grains.diameter)
         self._grid(float(self.pos[:, 2].max()))
@@ -123,7 +122,6 @@ class Simulation:
                 g.nxt, g.dims, g.sizes, self.forcing.u, self.zeta, self.area, self.prm, self.stats,
                 self.step, self.looked)
             if code == engine.OK:
-                self.reset_kept_lists()
                 return
             self._grid(float(self.pos[:, 2].max()))
 
@@ -136,17 +134,11 @@ class Simulation:
                 left, self.step, self.pos, self.vel, self.radius, self.vol, self.state,
                 self.fixed, self.sup, self.xu, self.valid, self.u_lo, self.u_hi, self.makers,
                 self.ratios, g.head, g.nxt, g.dims, g.sizes, self.forcing.u, self.zeta, self.area,
-                self.prm, self.crossing, self.stats, self.looked, self.kept)
+                self.prm, self.crossing, self.stats, self.looked)
             self.step += done
             left -= done
             if code == engine.GRID_OVERFLOW:
                 self._grid(float(self.pos[:, 2].max()))
-
-    def reset_kept_lists(self):
-        """Forget the lists kept between steps (after grains were moved from
-        outside the engine); results never depend on them."""
-        self.kept[0][1][:] = -1
-        self.kept[1][1][:] = -1
 
     def take_crossing(self) -> float:
         """Net volume [m3] through x = L since the last call."""
@@ -160,8 +152,7 @@ class Simulation:
         g = self.grid
         engine.sample_hiding(self.time, self.pos, self.vel, self.radius, self.vol, self.state,
                              self.fixed, g.head, g.nxt, g.dims, g.sizes, self.forcing.u,
-                             self.zeta, self.area, self.prm, self.ur2_sum, self.u02_sum,
-                             self.kept)
+                             self.zeta, self.area, self.prm, self.ur2_sum, self.u02_sum)
         self.hiding_samples += 1
 
     def hiding_ratio(self):

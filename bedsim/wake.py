@@ -43,7 +43,7 @@ import numpy as np
 from .drag import drag_coefficient
 from .geometry import min_image
 from .jit import jit
-from .neighbours import axis_range, gather_box, list_made, list_serves
+from .neighbours import axis_range, gather_box
 
 
 UNSHADED = -1
@@ -76,17 +76,16 @@ def lies_above(j, px, py, pz, pos, radius, length, width):
 
 @jit
 def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes, search,
-                    r_max, bury, cand, out, any_state=False):
+                    r_max, bury, cand, out):
     """Grains that can shade grain ``i`` (centre ``x``), plus ``margin`` [m]
     for the motion of either during the step:
 
     - wake makers: upstream within ``search + r`` [m], whose cross-section
       can reach the grain's line of slices (``|dy| < r_j``,
       ``|dz| < r + r_j``); written to ``out[:n]``, ``n`` returned;
-    - with ``bury``, resting or fixed grains (with ``any_state``, grains in
-      any state) that can lie above a slice's face point; their number in
-      ``out[-1]``, the grains in ``out[-2], out[-3], ...`` (read by
-      :func:`slice_wake`).
+    - with ``bury``, resting or fixed grains that can lie above a slice's
+      face point; their number in ``out[-1]``, the grains in
+      ``out[-2], out[-3], ...`` (read by :func:`slice_wake`).
 
     Returns -1 on overflow of ``cand``/``out`` (then no burying grains)."""
     last = out.shape[0] - 1
@@ -124,7 +123,7 @@ def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
     nb = 0
     for p in range(m):
         j = cand[p]
-        if j == i or (state[j] < 4 and not fixed[j] and not any_state):
+        if j == i or (state[j] < 4 and not fixed[j]):
             continue
         rj = radius[j] + margin
         dy = min_image(pos[j, 1] - x[1], width)
@@ -138,79 +137,6 @@ def wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
         nb += 1
     out[last] = nb
     return n
-
-
-@jit
-def wake_list(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes, search, r_max,
-              bury, skin, lists, drift, cand, out):
-    """:func:`wake_candidates` of grain ``i`` from a list kept between steps
-    (``lists``, a :func:`bedsim.neighbours.empty_lists` of the makers and,
-    after them, the burying grains taken in any state; ``drift``: see
-    :func:`bedsim.neighbours.list_serves`), searched afresh with the reach
-    ``margin + skin`` [m] only when the list may have gone stale. It holds
-    every grain a fresh search would find, :func:`slice_wake` tests exact
-    geometry and its ties go by grain index, so the wake factors are those
-    of a fresh search. Burying grains are filtered by their state now.
-    ``skin <= 0``, a cache without rows, or a step whose bound on how far a
-    grain moves exceeds half the skin searches afresh.
-    Returns what :func:`wake_candidates` returns, in ``out``."""
-    items, counts, _where, _made = lists
-    if skin <= 0.0 or i >= counts.shape[0] or drift[1] > 0.5 * skin:
-        # (a list would not outlive a step this long: search the smaller reach)
-        return wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims, sizes,
-                               search, r_max, bury, cand, out)
-    last = out.shape[0] - 1
-    if not list_serves(i, x, margin, lists, drift, sizes):
-        reach = margin + skin
-        n = wake_candidates(i, x, r, reach, pos, radius, state, fixed, head, nxt, dims, sizes,
-                            search, r_max, bury, cand, out, True)
-        nb = out[last] if n >= 0 else 0
-        if n < 0 or n + nb > items.shape[1]:
-            counts[i, 0] = -1
-            return wake_candidates(i, x, r, margin, pos, radius, state, fixed, head, nxt, dims,
-                                   sizes, search, r_max, bury, cand, out)
-        for p in range(n):
-            items[i, p] = out[p]
-        for b in range(nb):
-            items[i, n + b] = out[last - 1 - b]
-        list_made(i, x, reach, n, nb, lists, drift)
-    n = counts[i, 0]
-    for p in range(n):
-        out[p] = items[i, p]
-    nb = 0
-    for b in range(counts[i, 1]):
-        j = items[i, n + b]
-        if state[j] >= 4 or fixed[j]:
-            out[last - 1 - nb] = j
-            nb += 1
-    out[last] = nb
-    return n
-
-
-@jit
-def keep_shading(x, r, margin, cand, n, pos, radius, width):
-    """Of the wake makers ``cand[:n]``, keep (in place, in order) those whose
-    cross-section can reach a slice of a grain of radius ``r`` [m] whose
-    centre stays within ``margin`` [m] of ``x``: ``|dy| < r_j`` and the
-    section's heights, ``z_j +- sqrt(r_j^2 - dy^2)``, meeting the grain's,
-    for some centre within the margin. Returns the new count; the burying
-    grains at the tail of ``cand`` stay as they are. The others shade no
-    slice there (:func:`slice_wake` would skip them), so the wake factors
-    are unchanged and the repeated evaluations of one step are cheaper."""
-    m = 0
-    for p in range(n):
-        j = cand[p]
-        rj = radius[j]
-        dy = abs(min_image(pos[j, 1] - x[1], width)) - margin
-        if dy >= rj:
-            continue
-        dy = max(dy, 0.0)
-        hw = math.sqrt(rj * rj - dy * dy)
-        if pos[j, 2] + hw <= x[2] - r - margin or pos[j, 2] - hw >= x[2] + r + margin:
-            continue
-        cand[m] = j
-        m += 1
-    return m
 
 
 @jit
