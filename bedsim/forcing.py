@@ -200,15 +200,24 @@ def synthetic_series(n: int, dt: float, integral_time: float,
     The normal draws are taken in order (``x_0`` first), so a longer series
     starts with the same values as a shorter one from the same generator.
     """
-    from scipy.signal import lfilter
-
     a = math.exp(-dt / integral_time)
     z = generator.standard_normal(n)
     c = np.empty(n)
     c[0] = z[0]
     c[1:] = math.sqrt(max(0.0, 1.0 - a * a)) * z[1:]
-    # y_k = a y_{k-1} + c_k, y_0 = c_0
-    return lfilter([1.0], [1.0, -a], c)
+    return _ar1(c, a)
+
+
+@jit
+def _ar1(c, a):
+    """``y_k = a y_{k-1} + c_k``, ``y_0 = c_0`` (a compiled loop: the filter
+    of scipy.signal does the same, but importing it costs a second a run)."""
+    y = np.empty_like(c)
+    prev = 0.0
+    for k in range(c.shape[0]):
+        prev = c[k] + a * prev
+        y[k] = prev
+    return y
 
 
 def make_forcing(case, sample_dt: float | None = None) -> Forcing:

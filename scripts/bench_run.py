@@ -123,7 +123,8 @@ def whole_run(sets=()):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "run.md"))
-    ap.add_argument("--stretch", type=float, default=0.05, help="simulated seconds per repetition")
+    ap.add_argument("--stretch", type=float, default=0.5,
+                    help="simulated seconds per repetition (250 steps at dt = 2 ms)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--warmup", type=float, default=0.02, help="simulated seconds before timing")
     ap.add_argument("--whole", action=argparse.BooleanOptionalAction, default=True,

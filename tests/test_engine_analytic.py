@@ -60,7 +60,7 @@ def separation_angle(physics, dt, gprime):
     return float(np.degrees(np.arccos((p[2] - c[2]) / np.linalg.norm(p - c))))
 
 
-@pytest.mark.parametrize("dt", [1e-4, 1e-3])
+@pytest.mark.parametrize("dt", [1e-4, 1e-3, 2e-3])  # 2 ms: the paper case's step
 def test_apex_roll_off_in_water_with_added_mass(dt):
     expected = math.degrees(math.acos(2 * (S + CM) / (3.4 * S + 3 * CM)))
     assert expected == pytest.approx(53.17, abs=0.01)
@@ -68,7 +68,7 @@ def test_apex_roll_off_in_water_with_added_mass(dt):
     assert abs(separation_angle("{drag: false}", dt, gp) - expected) < 0.4
 
 
-@pytest.mark.parametrize("dt", [1e-4, 1e-3])
+@pytest.mark.parametrize("dt", [1e-4, 1e-3, 2e-3])  # 2 ms: the paper case's step
 def test_apex_roll_off_in_vacuum(dt):
     expected = math.degrees(math.acos(10 / 17))
     assert expected == pytest.approx(53.97, abs=0.01)
