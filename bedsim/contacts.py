@@ -369,3 +369,36 @@ def count_contacts(pos, radius, n, head, nxt, dims, sizes, r_max, tol, out):
             return i
         out[i] = k
     return -1
+
+
+@jit
+def recount_contacts(pos, old, radius, n, head, nxt, dims, sizes, r_max, tol, out):
+    """Bring the contact counts ``out`` (n,) of :func:`count_contacts`, made
+    when the grains were at ``old`` (n, 3) [m], up to date at ``pos``.
+
+    A count changes only when the grain or one it touches (before or after)
+    moved, so every grain within reach of where a moved grain was or now is
+    is counted afresh, and the rest keep theirs. Returns -1, or the first
+    grain whose buffers overflowed (then count everything afresh)."""
+    bufs = contact_buffers()
+    cand = bufs[0]
+    dirty = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        if pos[i, 0] == old[i, 0] and pos[i, 1] == old[i, 1] and pos[i, 2] == old[i, 2]:
+            continue
+        dirty[i] = True
+        reach = radius[i] + r_max + tol
+        for where in (pos[i], old[i]):
+            m = gather(where[0], where[1], reach, where[2] - reach, where[2] + reach, head, nxt,
+                       dims, sizes, cand)
+            if m < 0:
+                return count_contacts(pos, radius, n, head, nxt, dims, sizes, r_max, tol, out)
+            for p in range(m):
+                dirty[cand[p]] = True
+    for i in range(n):
+        if dirty[i]:
+            k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
+            if k < 0:
+                return i
+            out[i] = k
+    return -1

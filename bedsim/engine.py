@@ -1600,22 +1600,72 @@ def classify_initial(t, pos, vel, radius, vol, state, fixed, sup, valid, u_lo, u
 
 
 @jit
+def _unburied_around(pos, old, state, was_static, fixed, radius, head, nxt, dims, sizes, prm,
+                     cand, dirty):
+    """Flag in ``dirty`` the grains whose burial may have changed since the
+    grains were at ``old`` with ``was_static`` (resting or fixed) flags: those
+    that moved, and those below a grain that started or stopped, or moved
+    while resting (their centres within ``r_i + r_j`` of where it was or is,
+    horizontally: a face point lies within ``r_i`` of its grain's centre;
+    moving grains bury nothing). Returns False if a search overflowed (then
+    all are dirty)."""
+    n = pos.shape[0]
+    for j in range(n):
+        static = state[j] >= 4 or fixed[j]
+        same = pos[j, 0] == old[j, 0] and pos[j, 1] == old[j, 1] and pos[j, 2] == old[j, 2]
+        if same and static == was_static[j]:
+            continue
+        dirty[j] = True
+        if not static and not was_static[j]:
+            continue  # moving then and now: it buried nothing either time
+        reach = radius[j] + prm.r_max
+        for where in (pos[j], old[j]):
+            m = gather(where[0], where[1], reach, 0.0, where[2] + reach, head, nxt, dims, sizes,
+                       cand)
+            if m < 0:
+                return False
+            for p in range(m):
+                i = cand[p]
+                dx = min_image(pos[i, 0] - where[0], prm.length)
+                dy = min_image(pos[i, 1] - where[1], prm.width)
+                if dx * dx + dy * dy < (radius[i] + radius[j]) ** 2:
+                    dirty[i] = True  # a face point of i can lie below j's disc
+    return True
+
+
+@jit
 def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes, useries, zeta,
-                  area, prm, ur2_sum, u02_sum):
+                  area, prm, ur2_sum, u02_sum, old, was_static, buried):
     """Add each grain's ``U_r^2`` (Eq. 4 over its slices, wake included) and
-    ``U_0^2 = u(x, t)^2`` to the running sums."""
+    ``U_0^2 = u(x, t)^2`` to the running sums.
+
+    ``buried`` (n,) bool: whether each grain was wholly buried (``U_r^2 =
+    0``) at the last sample, when the grains were at ``old`` (n, 3) [m] with
+    ``was_static`` (n,) bool flags (caller-owned, updated here; all
+    ``buried`` False for a first sample). A grain stays wholly buried while
+    neither it nor any grain that can lie above it moved, started or
+    stopped, so only those are tested afresh."""
     n = pos.shape[0]
     scr = make_scratch(zeta.shape[0])
     cand, wc, idx, nrm, dinv, fac, mk, rt, _wk = scr
     force = np.empty(3)
     if fill(pos, n, head, nxt, dims, sizes) >= 0:
         return
+    dirty = np.zeros(n, dtype=np.bool_)
+    if not _unburied_around(pos, old, state, was_static, fixed, radius, head, nxt, dims, sizes,
+                            prm, cand, dirty):
+        dirty[:] = True
     for i in range(n):
         u = local_velocity(pos[i], t, useries, prm)
         u02_sum[i] += u * u
-        if prm.wake_on and prm.bury and fully_buried(i, pos[i], radius[i], pos, radius, state,
-                                                     fixed, head, nxt, dims, sizes, zeta,
-                                                     prm.r_max):
+        if buried[i] and not dirty[i]:
+            continue  # still wholly buried: U_r^2 = 0
+        whole = False
+        if prm.wake_on and prm.bury:
+            whole = fully_buried(i, pos[i], radius[i], pos, radius, state, fixed, head, nxt, dims,
+                                 sizes, zeta, prm.r_max)
+        buried[i] = whole
+        if whole:
             continue  # every slice sees U_xr = 0: U_r^2 = 0
         nwc = 0
         if prm.wake_on:
@@ -1626,3 +1676,7 @@ def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes
         ur2 = drag_force(u, vel[i], radius[i], fac, mk, vel, area, prm.rho_f, prm.mu, prm.u_bar,
                          prm.wake_on, prm.curve, prm.cd_const, force)
         ur2_sum[i] += ur2
+    for i in range(n):
+        for q in range(3):
+            old[i, q] = pos[i, q]
+        was_static[i] = state[i] >= 4 or fixed[i]

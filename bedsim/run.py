@@ -13,7 +13,7 @@ import netCDF4
 import numpy as np
 
 from .bed import build_bed
-from .contacts import count_contacts
+from .contacts import count_contacts, recount_contacts
 from .errors import InputError
 from .forcing import make_forcing
 from .grains import median_by_number, median_by_volume
@@ -102,11 +102,19 @@ def phi_scale(case, d50):
 
 
 def frame_contacts(sim):
+    """Contacts of every grain now (int8, floor counted), recounted only
+    around the grains that moved since the last call (recount_contacts)."""
     n = len(sim.radius)
-    out = np.zeros(n, dtype=np.int64)
     g = sim.filled_grid()
-    count_contacts(sim.pos, sim.radius, n, g.head, g.nxt, g.dims, g.sizes,
-                   float(sim.radius.max()), sim.case.collisions.tolerance, out)
+    args = (sim.radius, n, g.head, g.nxt, g.dims, g.sizes, float(sim.radius.max()),
+            sim.case.collisions.tolerance)
+    if sim.frame_contacts is None:
+        out = np.zeros(n, dtype=np.int64)
+        count_contacts(sim.pos, *args, out)
+    else:
+        old, out = sim.frame_contacts
+        recount_contacts(sim.pos, old, *args, out)
+    sim.frame_contacts = (sim.pos.copy(), out)
     return out.astype(np.int8)
 
 

@@ -82,6 +82,11 @@ class Simulation:
         self.ur2_sum = np.zeros(n)
         self.u02_sum = np.zeros(n)
         self.hiding_samples = 0
+        # positions and contact counts at the last output frame (bedsim.run.frame_contacts)
+        self.frame_contacts = None
+        # positions, static flags and wholly buried grains at the last hiding sample
+        self._hiding_memory = (np.zeros((n, 3)), np.zeros(n, dtype=np.bool_),
+                               np.zeros(n, dtype=np.bool_))
         self.step = 0
         self._cell = cell_size(grains.diameter)
         self._grid(float(self.pos[:, 2].max()))
@@ -152,7 +157,8 @@ class Simulation:
         g = self.grid
         engine.sample_hiding(self.time, self.pos, self.vel, self.radius, self.vol, self.state,
                              self.fixed, g.head, g.nxt, g.dims, g.sizes, self.forcing.u,
-                             self.zeta, self.area, self.prm, self.ur2_sum, self.u02_sum)
+                             self.zeta, self.area, self.prm, self.ur2_sum, self.u02_sum,
+                             *self._hiding_memory)
         self.hiding_samples += 1
 
     def hiding_ratio(self):

@@ -134,3 +134,37 @@ def test_bed_states_agree_with_lp_oracle(mixed_bed):
     np.testing.assert_array_equal(state, expected)
     np.testing.assert_array_equal(ncontact, [len(n) for n in normals])
     assert (state == 4).sum() > 50 and (state == 5).sum() > 50
+
+
+def test_contact_counts_recounted_around_moved_grains_equal_a_full_count():
+    # Output frames recount contacts only around the grains that moved since
+    # the last frame; under a flow that moves grains, every frame must equal
+    # a count of every grain afresh.
+    import numpy as np
+
+    from bedsim.contacts import count_contacts
+    from bedsim.run import frame_contacts
+
+    from .enginekit import sim_from_case_text
+
+    sim = sim_from_case_text("""\
+        seed: 4
+        domain: {length: 0.06, width: 0.04}
+        grains: {distribution: lognormal, mean: 0.005, std: 0.002, max: 0.015}
+        bed: {count: 500}
+        forcing: {kind: constant, mean: 0.9}
+        time: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}
+        """)
+    changed = 0
+    before = frame_contacts(sim)
+    for _ in range(6):
+        sim.advance(100)
+        got = frame_contacts(sim)
+        g = sim.filled_grid()
+        full = np.zeros(len(sim.radius), dtype=np.int64)
+        count_contacts(sim.pos, sim.radius, len(sim.radius), g.head, g.nxt, g.dims, g.sizes,
+                       float(sim.radius.max()), sim.case.collisions.tolerance, full)
+        np.testing.assert_array_equal(got, full)
+        changed += int((got != before).sum())
+        before = got
+    assert changed > 20  # the flow did change contacts

@@ -183,3 +183,21 @@ def test_tied_wake_makers_go_to_the_smaller_index_whatever_their_order():
         np.testing.assert_array_equal(mk, answers[0])
     mk = answers[0]
     np.testing.assert_array_equal(mk, [1] + [buried_code(3)] * 8 + [1])
+
+
+def test_hiding_sample_skipping_still_buried_grains_equals_a_full_sample():
+    # The hiding sample tests a grain wholly buried at the last sample afresh
+    # only if it, or a grain that can lie above it, moved, started or
+    # stopped; the sums must equal those of samples that test every grain.
+    text = BED.replace("mean: 0.7}", "mean: 0.9}")
+    skip, full = sim_from_case_text(text), sim_from_case_text(text)
+    for _ in range(8):
+        for sim in (skip, full):
+            sim.advance(40)
+        full._hiding_memory[2][:] = False  # forget who was buried: test all
+        skip.sample_hiding()
+        full.sample_hiding()
+    np.testing.assert_array_equal(skip.ur2_sum, full.ur2_sum)
+    np.testing.assert_array_equal(skip.u02_sum, full.u02_sum)
+    assert skip._hiding_memory[2].sum() > 200  # many grains were skipped as buried
+    assert (skip.state < 4).sum() > 5 and skip.stats_dict()["stops"] > 0
