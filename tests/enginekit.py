@@ -11,6 +11,17 @@ from bedsim.grains import median_by_volume
 from bedsim.run import grains_from_scene
 from bedsim.simulation import Simulation
 
+MIXED_BED = """\
+seed: 5
+domain: {length: 0.06, width: 0.04}
+grains: {distribution: lognormal, mean: 0.005, std: 0.002, max: 0.015}
+bed: {count: 700}
+forcing: {kind: constant, mean: 0.7}
+time: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}
+"""
+"""A small mixed bed (700 grains) under a steady flow that moves its surface."""
+
+
 def sim_from_yaml(text):
     case = case_from_text(textwrap.dedent(text))
     grains = grains_from_scene(case)

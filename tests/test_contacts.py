@@ -145,16 +145,9 @@ def test_contact_counts_recounted_around_moved_grains_equal_a_full_count():
     from bedsim.contacts import count_contacts
     from bedsim.run import frame_contacts
 
-    from .enginekit import sim_from_case_text
+    from .enginekit import MIXED_BED, sim_from_case_text
 
-    sim = sim_from_case_text("""\
-        seed: 4
-        domain: {length: 0.06, width: 0.04}
-        grains: {distribution: lognormal, mean: 0.005, std: 0.002, max: 0.015}
-        bed: {count: 500}
-        forcing: {kind: constant, mean: 0.9}
-        time: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}
-        """)
+    sim = sim_from_case_text(MIXED_BED, sets=["forcing.mean=0.9"])
     changed = 0
     before = frame_contacts(sim)
     for _ in range(6):

@@ -11,16 +11,9 @@ from bedsim import engine
 from bedsim.tilt import surface_mask
 from bedsim.wake import buried_code, drag_force, fully_buried, is_buried, slice_wake, wake_candidates
 
-from .enginekit import particles, sim_from_case_text, sim_from_yaml
+from .enginekit import MIXED_BED, particles, sim_from_case_text, sim_from_yaml
 
-BED = """\
-seed: 5
-domain: {length: 0.06, width: 0.04}
-grains: {distribution: lognormal, mean: 0.005, std: 0.002, max: 0.015}
-bed: {count: 700}
-forcing: {kind: constant, mean: 0.7}
-time: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}
-"""
+BED = MIXED_BED
 
 
 def still_scene(length, *rows):
