@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import min_image
+from .geometry import min_image, moved
 from .jit import jit
 from .neighbours import gather
 
@@ -384,7 +384,7 @@ def recount_contacts(pos, old, radius, n, head, nxt, dims, sizes, r_max, tol, ou
     cand = bufs[0]
     dirty = np.zeros(n, dtype=np.bool_)
     for i in range(n):
-        if pos[i, 0] == old[i, 0] and pos[i, 1] == old[i, 1] and pos[i, 2] == old[i, 2]:
+        if not moved(pos, old, i):
             continue
         dirty[i] = True
         reach = radius[i] + r_max + tol

@@ -48,7 +48,7 @@ import numpy as np
 from .collisions import binary_impact, impact_on_rest, reduced, stokes_number
 from .contacts import CONE_TOL, FLOOR, is_locked, nnls
 from .forcing import sample_at
-from .geometry import min_image
+from .geometry import min_image, moved
 from .jit import cycles, jit
 from .motion import (constrained_accel, project_onto_supports, remove_normal_velocity,
                      support_normal, tangential_mass)
@@ -1612,8 +1612,7 @@ def _unburied_around(pos, old, state, was_static, fixed, radius, head, nxt, dims
     n = pos.shape[0]
     for j in range(n):
         static = state[j] >= 4 or fixed[j]
-        same = pos[j, 0] == old[j, 0] and pos[j, 1] == old[j, 1] and pos[j, 2] == old[j, 2]
-        if same and static == was_static[j]:
+        if not moved(pos, old, j) and static == was_static[j]:
             continue
         dirty[j] = True
         if not static and not was_static[j]:
@@ -1652,8 +1651,9 @@ def sample_hiding(t, pos, vel, radius, vol, state, fixed, head, nxt, dims, sizes
     if fill(pos, n, head, nxt, dims, sizes) >= 0:
         return
     dirty = np.zeros(n, dtype=np.bool_)
-    if not _unburied_around(pos, old, state, was_static, fixed, radius, head, nxt, dims, sizes,
-                            prm, cand, dirty):
+    # (no grain was wholly buried, e.g. at a first sample: nothing to keep)
+    if buried.any() and not _unburied_around(pos, old, state, was_static, fixed, radius, head,
+                                             nxt, dims, sizes, prm, cand, dirty):
         dirty[:] = True
     for i in range(n):
         u = local_velocity(pos[i], t, useries, prm)

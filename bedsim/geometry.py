@@ -25,6 +25,13 @@ def min_image(d, period):
 
 
 @jit
+def moved(pos, old, i):
+    """Is grain ``i`` anywhere else than at ``old[i]`` (exact comparison:
+    a grain that did not move keeps its coordinates bit for bit)?"""
+    return pos[i, 0] != old[i, 0] or pos[i, 1] != old[i, 1] or pos[i, 2] != old[i, 2]
+
+
+@jit
 def wrap(x, period):
     """Wrap a coordinate [m] into ``[0, period)``."""
     y = x - period * np.floor(x / period)

@@ -108,13 +108,13 @@ def frame_contacts(sim):
     g = sim.filled_grid()
     args = (sim.radius, n, g.head, g.nxt, g.dims, g.sizes, float(sim.radius.max()),
             sim.case.collisions.tolerance)
-    if sim.frame_contacts is None:
+    if sim._contacts_memory is None:
         out = np.zeros(n, dtype=np.int64)
         count_contacts(sim.pos, *args, out)
     else:
-        old, out = sim.frame_contacts
+        old, out = sim._contacts_memory
         recount_contacts(sim.pos, old, *args, out)
-    sim.frame_contacts = (sim.pos.copy(), out)
+    sim._contacts_memory = (sim.pos.copy(), out)
     return out.astype(np.int8)
 
 

@@ -83,7 +83,7 @@ class Simulation:
         self.u02_sum = np.zeros(n)
         self.hiding_samples = 0
         # positions and contact counts at the last output frame (bedsim.run.frame_contacts)
-        self.frame_contacts = None
+        self._contacts_memory = None
         # positions, static flags and wholly buried grains at the last hiding sample
         self._hiding_memory = (np.zeros((n, 3)), np.zeros(n, dtype=np.bool_),
                                np.zeros(n, dtype=np.bool_))

@@ -214,7 +214,8 @@ def main():
     lines += [
         "",
         "Share of the wall time per phase (indented rows are parts of the row above them; "
-        "the rest of the moving-grain time is coming to rest, impacts and cache invalidation).",
+        "the rest of the moving-grain time is the bookkeeping between them: jams, coming to "
+        "rest on a third support, write-back).",
         "",
         "| phase | paper size | 3x deeper |",
         "|---|---:|---:|",
