@@ -1,6 +1,9 @@
 # bedsim: everything a fresh machine needs, through a local virtualenv.
 #   make demo   build the shipped demo bed and run it
-#   make test   run the test suite
+#   make test   run the test suite (all of it, the slow tests included)
+#   make test-fast  the suite less the tests marked slow (under a minute on a
+#               warm kernel cache)
+#   make lint   ruff over bedsim, tests and scripts (configured in pyproject.toml)
 #   make bench  write the benchmark reports under benchmarks/
 #   make bench-dt  speed against error of the time step (benchmarks/dt.md;
 #               8 members, 2 at a time: about 35 minutes on two cores)
@@ -18,7 +21,7 @@ OUT    ?= out
 PAPER   = $(OUT)/paper_mixed
 FIGS   ?= docs/figures/paper_mixed
 
-.PHONY: demo test bench bench-dt env clean paper-figures
+.PHONY: demo test test-fast lint bench bench-dt env clean paper-figures
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -39,6 +42,12 @@ demo: env
 
 test: env
 	$(PY) -m pytest -q
+
+test-fast: env
+	$(PY) -m pytest -q -m "not slow"
+
+lint: env
+	$(VENV)/bin/ruff check bedsim tests scripts
 
 bench: env
 	$(PY) scripts/bench_build.py --out benchmarks/build_bed.md

@@ -1,5 +1,5 @@
 """``python -m bedsim`` is the ``bedsim`` command."""
 
-from .cli import main
+from bedsim.edge.cli import main
 
 main()

@@ -60,8 +60,8 @@ def slab_packing(pos, radius, z0, z1):
 
 def run_one(n, repeat):
     """Time one size in this process; print one JSON line."""
-    from bedsim.bed import rest_states
-    from bedsim.deposition import deposit_bed
+    from bedsim.build.bed import rest_states
+    from bedsim.build.geometric import deposit_bed
 
     warm = 200
     lw = box_length(warm)
@@ -90,7 +90,8 @@ def run_one(n, repeat):
     radius = diam / 2.0
     z_top = float(np.max(first[:, 2] + radius))
     z0, z1 = 2.0 * D, z_top - 3.0 * D
-    phi = slab_packing(first, radius, z0, z1) / (length * length * (z1 - z0)) if z1 > z0 else float("nan")
+    phi = (slab_packing(first, radius, z0, z1) / (length * length * (z1 - z0))
+           if z1 > z0 else float("nan"))
     t_med = float(np.median(times))
     print(json.dumps(dict(
         n=n, repeat=repeat, length=length, t_median=t_med, t_all=times, t_rest=t_rest,

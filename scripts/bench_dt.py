@@ -48,10 +48,10 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
-from bedsim.case import load_case  # noqa: E402
-from bedsim.forcing import make_forcing  # noqa: E402
-from bedsim.run import initial_grains, phi_scale, shields  # noqa: E402
-from bedsim.simulation import Simulation  # noqa: E402
+from bedsim.commands.run import initial_grains, phi_scale, shields  # noqa: E402
+from bedsim.commands.run import load_forcing as make_forcing  # noqa: E402
+from bedsim.driver.simulation import Simulation  # noqa: E402
+from bedsim.edge.case import load_case  # noqa: E402
 from report import write_report  # noqa: E402  (scripts/report.py)
 
 SAMPLE_DT = 1.0e-4  # [s] spacing of the forcing samples, the same for every dt
@@ -149,7 +149,7 @@ def main():
     tau = statistics.fmean(runs[ref, s]["tau"] for s in seeds)
     lines = [
         "# Speed against error of the time step (paper-size mixed bed)", "",
-        f"- Date: {dt_.datetime.now(dt_.timezone.utc).replace(microsecond=0).isoformat()}",
+        f"- Date: {dt_.datetime.now(dt_.UTC).replace(microsecond=0).isoformat()}",
         f"- Machine: {platform.platform()}, {os.cpu_count()} logical CPUs, Python "
         f"{platform.python_version()}, numpy {np.__version__}; single thread per run, "
         f"{args.jobs} run(s) at once",

@@ -41,11 +41,11 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from bedsim.case import load_case  # noqa: E402
-from bedsim.forcing import make_forcing  # noqa: E402
-from bedsim.jit import cycles  # noqa: E402
-from bedsim.run import frame_contacts, initial_grains, shields  # noqa: E402
-from bedsim.simulation import Simulation  # noqa: E402
+from bedsim.commands.run import initial_grains, shields  # noqa: E402
+from bedsim.commands.run import load_forcing as make_forcing  # noqa: E402
+from bedsim.core.jit import cycles  # noqa: E402
+from bedsim.driver.simulation import Simulation  # noqa: E402
+from bedsim.edge.case import load_case  # noqa: E402
 from report import write_report  # noqa: E402  (scripts/report.py)
 
 
@@ -61,7 +61,7 @@ def measure(sets, stretch, repeats, warmup, sample_dt=None):
     every = max(1, int(round(case.time.output_interval / sim.dt)))
     sim.advance(int(round(warmup / sim.dt)))
     sim.sample_hiding()  # compiles the per-frame kernels outside the timed stretches
-    frame_contacts(sim)
+    sim.contacts_now()
     rates, moving, stopped = [], [], []
     stats0 = sim.stats_dict()
     phases0 = sim.phase_cycles()
@@ -79,10 +79,11 @@ def measure(sets, stretch, repeats, warmup, sample_dt=None):
             engine_cycles += cycles() - c0
             t1 = time.perf_counter()
             sim.sample_hiding()  # what `bedsim run` does at every output frame
-            frame_contacts(sim)
+            sim.contacts_now()
             t2 = time.perf_counter()
             moving_now = sim.state < 4
-            stopped.append(int((moving_now & ~sim.vel.any(axis=1)).sum()) / max(int(moving_now.sum()), 1))
+            stopped_now = int((moving_now & ~sim.vel.any(axis=1)).sum())
+            stopped.append(stopped_now / max(int(moving_now.sum()), 1))
             engine_wall += t1 - t0
             frame_wall += t2 - t1
             wall += t2 - t0
@@ -148,11 +149,11 @@ def main():
     target = 0.2
     lines = [
         "# `bedsim run` benchmark (paper-size mixed bed)", "",
-        f"- Date: {dt.datetime.now(dt.timezone.utc).replace(microsecond=0).isoformat()}",
+        f"- Date: {dt.datetime.now(dt.UTC).replace(microsecond=0).isoformat()}",
         f"- Machine: {platform.platform()}, {os.cpu_count()} logical CPUs, Python "
         f"{platform.python_version()}, numpy {np.__version__}",
-        f"- Case: configs/paper_mixed.yaml (synthetic forcing, intensity 0.29, integral time 0.1 s), "
-        f"tau* = {base['tau']:.3f}; dt = {case_dt:g} s",
+        "- Case: configs/paper_mixed.yaml (synthetic forcing, intensity 0.29, integral time "
+        f"0.1 s), tau* = {base['tau']:.3f}; dt = {case_dt:g} s",
         f"- Timing: single thread, shared noisy machine. Whole runs: one `bedsim run` of "
         f"each bed (output frames included, from a built bed, start-up included). Stretches: "
         f"median of {args.repeats} stretches of {args.stretch} s simulated each, after "
@@ -185,10 +186,11 @@ def main():
         "|---|---:|---:|---:|---:|---:|",
     ]
     for name, r in (("paper size", base), ("3x deeper", deep)):
-        lines.append(f"| {name} | {r['n']} ({r['fixed']}) | {r['rate']:.4f} | {r['grain_steps']:.3g} "
-                     f"| {r['moving']:.3f} | {r['stopped']:.3f} |")
+        lines.append(f"| {name} | {r['n']} ({r['fixed']}) | {r['rate']:.4f} "
+                     f"| {r['grain_steps']:.3g} | {r['moving']:.3f} | {r['stopped']:.3f} |")
     lines += ["", "`stopped in place`: moving grains at zero speed at the output frames, jammed "
-              "grains that could not rest (README, Decisions: Jams); they count as moving.",
+              "grains that could not rest (docs/engine.md, 'Events inside a step'); "
+              "they count as moving.",
               "",
               f"Over the stretches (the start-up transient, more grains moving than later): "
               f"{base['rate']:.4f} simulated s / wall s "
@@ -231,7 +233,8 @@ def main():
         "|---|---:|---:|",
     ]
     units = (
-        ("moving grains per step", lambda r: r["counts"]["moving_grain_steps"] / r["counts"]["steps"]),
+        ("moving grains per step",
+         lambda r: r["counts"]["moving_grain_steps"] / r["counts"]["steps"]),
         ("resting grains looked at per step",
          lambda r: r["counts"]["rest_evaluations"] / r["counts"]["steps"]),
         ("µs per moving grain-step (all of advance)",

@@ -21,9 +21,9 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from bedsim.bed import build_bed  # noqa: E402
-from bedsim.case import case_from_text  # noqa: E402
-from bedsim.packing import bulk_slab, slab_packing_fraction  # noqa: E402
+from bedsim.build.bed import build_bed  # noqa: E402
+from bedsim.build.packing import bulk_slab, slab_packing_fraction  # noqa: E402
+from bedsim.edge.case import case_from_text  # noqa: E402
 from report import write_report  # noqa: E402  (scripts/report.py)
 
 CASES = {
@@ -70,20 +70,22 @@ def main():
             rows.append((name, method, phi, float(bed.n_contacts.mean()), float(np.median(ang)),
                          float((bed.state == 5).mean()), wall, (hi - lo) / np.median(bed.diameter)))
     lines = ["# Geometric against dynamic bed building", "",
-             f"{args.count} grains per bed, box 0.045 m x 0.035 m (about nine grains deep), the same sizes and drop positions "
-             "(seed 11) for both methods; one build each on a shared machine (times are indicative).",
-             "", "| mixture | method | bulk packing | mean contacts | median contact angle from vertical [deg] "
+             f"{args.count} grains per bed, box 0.045 m x 0.035 m (about nine grains deep), "
+             "the same sizes and drop positions (seed 11) for both methods; one build each on a "
+             "shared machine (times are indicative).",
+             "", "| mixture | method | bulk packing | mean contacts "
+             "| median contact angle from vertical [deg] "
              "| locked share | build time [s] | slab [D50_n] |",
              "|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lines.append(f"| {r[0]} | {r[1]} | {r[2]:.3f} | {r[3]:.2f} | {r[4]:.1f} | {r[5]:.2f} | "
                      f"{r[6]:.1f} | {r[7]:.1f} |")
-    lines += ["", "The geometric builder is the default: it is exact to round-off, about a thousand "
-              "times faster, and its packing of equal spheres matches the published value for "
-              "sequential deposition (0.582, Visscher & Bolsterli 1972). The dynamic builder is the "
-              "paper's procedure (each drop integrated in still water, impacts damped, a grain "
-              "that reaches the floor rests there). Compare the rows above: where the two agree "
-              "within the scatter of one bed, nothing is lost by the faster method."]
+    lines += ["", "The geometric builder is the default: it is exact to round-off, about a "
+              "thousand times faster, and its packing of equal spheres matches the published value "
+              "for sequential deposition (0.582, Visscher & Bolsterli 1972). The dynamic builder "
+              "is the paper's procedure (each drop integrated in still water, impacts damped, a "
+              "grain that reaches the floor rests there). Compare the rows above: where the two "
+              "agree within the scatter of one bed, nothing is lost by the faster method."]
     write_report(args.out, lines)
 
 

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import os
 
-# Reading a run file while `bedsim run` writes it (README, "Output files")
+# Reading a run file while `bedsim run` writes it (docs/output.md)
 # needs HDF5's file locking off, and HDF5 reads this once, when it starts.
 os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from bedsim.deposition import deposit_bed  # noqa: E402
+from bedsim.build.geometric import deposit_bed  # noqa: E402
 
 
 def box_for(n, diameter, depth_grains=5.0, phi=0.58):
@@ -34,7 +34,7 @@ def uniform_bed():
 @pytest.fixture(scope="session")
 def mixed_bed():
     """1500 grains of the paper's lognormal mixture: (pos, diameter, L, W)."""
-    from bedsim.grains import draw_diameters
+    from bedsim.build.grains import draw_diameters
 
     class G:
         distribution, mean, std, min, max = "lognormal", 0.005, 0.002, 0.001, 0.02

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import textwrap
 
-
-from bedsim.case import case_from_text
-from bedsim.forcing import make_forcing
-from bedsim.grains import median_by_volume
-from bedsim.run import grains_from_scene
-from bedsim.simulation import Simulation
+from bedsim.build.grains import median_by_volume
+from bedsim.commands.run import grains_from_scene
+from bedsim.core.forcing import make_forcing
+from bedsim.driver.simulation import Simulation
+from bedsim.edge.case import case_from_text
 
 MIXED_BED = """\
 seed: 5
@@ -41,7 +40,7 @@ def particles(*rows):
 
 def sim_from_case_text(text, sets=()):
     """A simulation of the bed the case builds (floor grains fixed as in `run`)."""
-    from bedsim.run import initial_grains
+    from bedsim.commands.run import initial_grains
 
     case = case_from_text(textwrap.dedent(text), sets=sets)
     grains, d50, _ = initial_grains(case)

@@ -22,9 +22,16 @@ import numpy as np
 import pytest
 import yaml
 
-from bedsim.analysis import (COLUMNS, analyze, binned_quartiles, format_table, load_run,
-                             load_tilt, peak_lag)
-from bedsim.errors import InputError
+from bedsim.analysis.summary import (
+    COLUMNS,
+    analyze,
+    binned_quartiles,
+    format_table,
+    load_run,
+    load_tilt,
+    peak_lag,
+)
+from bedsim.edge.errors import InputError
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -163,7 +170,8 @@ def test_binned_quartiles_hand_computed():
 
 def test_binned_quartiles_edges_belong_to_the_bin_above():
     # 0.6 / 0.2 rounds to 2.9999999999999996: still the bin [0.6, 0.8)
-    centres, _q25, med, _q75, counts = binned_quartiles([0.59, 0.6, 0.5], [1.0, 2.0, 3.0], width=0.2)
+    centres, _q25, med, _q75, counts = binned_quartiles([0.59, 0.6, 0.5], [1.0, 2.0, 3.0],
+                                                        width=0.2)
     assert centres == pytest.approx([0.5, 0.7])
     assert med == pytest.approx([2.0, 2.0])   # bin [0.4, 0.6): 1 and 3
     assert list(counts) == [2, 1]
@@ -250,6 +258,7 @@ def _assert_close(got, want, key):
         assert float(got) == pytest.approx(want, rel=1e-12, abs=1e-15), key
 
 
+@pytest.mark.slow
 def test_analyze_hand_made_files_writes_every_figure_and_known_numbers(hand_runs, tmp_path):
     files, values, tilts, angles = hand_runs
     out = tmp_path / "out"
@@ -292,6 +301,7 @@ def test_analyze_hand_made_files_writes_every_figure_and_known_numbers(hand_runs
     assert table.splitlines()[2].split()[:2] == ["A", "sinusoid"]
 
 
+@pytest.mark.slow
 def test_analyze_optional_figures_only_when_their_inputs_exist(hand_runs, tmp_path):
     files, _values, tilts, _angles = hand_runs
     # one constant run: no fig13, no tilt figures
@@ -320,9 +330,11 @@ def test_loaders_read_what_was_written(hand_runs):
     assert list(run.fixed) == [bool(f) for f in values["B"]["fixed"]]
     tilt = load_tilt(tilts["after"])
     assert tilt.d50 == D50 and tilt.name == "tilt-after"
-    np.testing.assert_array_equal(np.isnan(tilt.pocket_angle), [math.isnan(a) for a in angles["after"]])
+    np.testing.assert_array_equal(np.isnan(tilt.pocket_angle),
+                                  [math.isnan(a) for a in angles["after"]])
 
 
+@pytest.mark.slow
 def test_analysis_never_imports_the_compiled_core(hand_runs, tmp_path):
     files, _values, tilts, _angles = hand_runs
     code = textwrap.dedent(f"""
@@ -331,7 +343,8 @@ def test_analysis_never_imports_the_compiled_core(hand_runs, tmp_path):
         bedsim.analysis.analyze([{str(files["A"])!r}], {str(tmp_path / "sub")!r},
                                 tilt_after={str(tilts["after"])!r})
         bad = sorted(m for m in sys.modules if m.split(".")[0] == "numba"
-                     or m in ("bedsim.engine", "bedsim.simulation", "bedsim.run", "bedsim.jit"))
+                     or m.startswith(("bedsim.core.step", "bedsim.driver", "bedsim.commands"))
+                     or m == "bedsim.core.jit")
         assert not bad, bad
         print("clean")
     """)
@@ -364,7 +377,8 @@ def test_not_netcdf_names_the_file(tmp_path):
 @pytest.mark.parametrize("missing", ["flux", "hiding", "phi_s", "u_forcing", "tau_star", "config"])
 def test_missing_variable_or_attribute_is_named(tmp_path, missing):
     path = tmp_path / "run.nc"
-    write_run(path, name="X", kind="constant", amplitude=None, lag=0.0, tau_star=0.1, drop=(missing,))
+    write_run(path, name="X", kind="constant", amplitude=None, lag=0.0, tau_star=0.1,
+              drop=(missing,))
     with pytest.raises(InputError) as err:
         analyze([path], tmp_path / "out")
     assert (err.value.file, err.value.key) == (str(path), missing)
@@ -409,12 +423,14 @@ def real_runs(tmp_path_factory):
     for i, extra in enumerate(([], ["--set", "forcing.amplitude=0.6"]), start=1):
         out = folder / f"run{i}.nc"
         proc = subprocess.run([sys.executable, "-m", "bedsim", "run", "case.yaml", "-o", out.name,
-                               "-q", *extra], cwd=folder, capture_output=True, text=True, timeout=300)
+                               "-q", *extra], cwd=folder, capture_output=True, text=True,
+                              timeout=300)
         assert proc.returncode == 0, proc.stderr
         runs.append(out)
     return folder, runs
 
 
+@pytest.mark.slow
 def test_analyze_real_runs(real_runs):
     folder, runs = real_runs
     result = analyze(runs, folder / "analysis")
@@ -430,7 +446,8 @@ def test_analyze_real_runs(real_runs):
         assert phi, "the run wrote no flux bins"
         assert row["phi_s_mean"] == pytest.approx(math.fsum(phi) / len(phi), rel=1e-12, abs=1e-300)
         assert row["phi_s_mean"] == pytest.approx(phi_attr, rel=1e-9, abs=1e-300)
-        assert float(csv_row["phi_s_mean"]) == pytest.approx(row["phi_s_mean"], rel=1e-15, abs=1e-300)
+        assert float(csv_row["phi_s_mean"]) == pytest.approx(row["phi_s_mean"], rel=1e-15,
+                                                             abs=1e-300)
         assert row["tau_star"] == tau and float(csv_row["tau_star"]) == tau
         assert row["n_grains"] == n == 40 and int(csv_row["n_grains"]) == 40
         assert row["u_mean_m_s"] == pytest.approx(math.fsum(u) / len(u), rel=1e-12)
@@ -452,6 +469,7 @@ def _bedsim(*args, cwd):
                           capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_cli_tilt_then_analyze_writes_every_figure(real_runs):
     folder, runs = real_runs
     proc = _bedsim("tilt-test", runs[0].name, "--frame", "0", "-o", "t0.nc", "-q", cwd=folder)
@@ -477,6 +495,7 @@ def test_cli_tilt_then_analyze_writes_every_figure(real_runs):
     assert f"{float(rows[1]['tau_star']):.4g}"[:4] in proc.stdout
 
 
+@pytest.mark.slow
 def test_cli_analyze_case_file_form(real_runs):
     folder, runs = real_runs
     (folder / "an.yaml").write_text(f"analyze: {{runs: [{runs[0].name}, {runs[1].name}], "
@@ -486,6 +505,7 @@ def test_cli_analyze_case_file_form(real_runs):
     assert len(_read_csv(folder / "case_out" / "summary.csv")) == 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args, words", [
     (["nothing.nc"], "nothing.nc"),
     (["case.yaml"], "only 'name' and 'analyze'"),     # a run's case file

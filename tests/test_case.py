@@ -10,7 +10,7 @@ import pickle
 import pytest
 import yaml
 
-from bedsim.case import (
+from bedsim.edge.case import (
     PARTICLE_KEYS,
     SCHEMA,
     TOOL_SCHEMAS,
@@ -25,7 +25,7 @@ from bedsim.case import (
     parse_yaml,
     tool_options,
 )
-from bedsim.errors import InputError
+from bedsim.edge.errors import InputError
 
 UNIFORM = """\
 domain: {length: 0.2, width: 0.05}

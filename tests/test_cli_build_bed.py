@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from bedsim.case import case_from_text, load_case
+from bedsim.edge.case import case_from_text, load_case
 
 SMALL = textwrap.dedent("""\
     name: small
@@ -39,6 +39,7 @@ def built(tmp_path_factory):
     return case, outs
 
 
+@pytest.mark.slow
 def test_bed_file_layout_and_provenance(built):
     case_path, (a, _b, _c) = built
     with xr.open_dataset(a) as ds:
@@ -68,6 +69,7 @@ def _content(path):
         return {k: ds[k].values.copy() for k in ds.variables}, attrs
 
 
+@pytest.mark.slow
 def test_same_seed_same_file_other_seed_other_bed(built):
     _case, (a, b, c) = built
     va, aa = _content(a)
@@ -86,8 +88,10 @@ def test_same_seed_same_file_other_seed_other_bed(built):
 
 BAD = [
     ("grains: {distribution: lognormal, mean: 0.005, std: -0.002}", "grains.std"),
-    ("grains: {distribution: lognormal, mean: 0.005, std: 0.002, min: 0.01, max: 0.002}", "grains."),
-    ("grains: {distribution: lognormal, mean: 0.005, std: 0.002, diameter: 0.005}", "grains.diameter"),
+    ("grains: {distribution: lognormal, mean: 0.005, std: 0.002, min: 0.01, max: 0.002}",
+     "grains."),
+    ("grains: {distribution: lognormal, mean: 0.005, std: 0.002, diameter: 0.005}",
+     "grains.diameter"),
     ("grains: {distribution: uniform, diamter: 0.005}", "grains.diamter"),
     ("grains: {distribution: uniform, diameter: 0.0}", "grains.diameter"),
     ("grains: {distribution: uniform, diameter: 0.005}\nbed: {count: 0}", "bed.count"),

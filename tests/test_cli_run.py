@@ -40,6 +40,7 @@ def run_file(tmp_path_factory):
     return folder
 
 
+@pytest.mark.slow
 def test_run_file_has_every_frame_and_flux_bin(run_file):
     with xr.open_dataset(run_file / "r.nc") as ds:
         np.testing.assert_allclose(ds["time"].values, np.arange(11) * 0.005, atol=1e-12)
@@ -65,6 +66,7 @@ def test_run_file_has_every_frame_and_flux_bin(run_file):
         assert "hiding" in ds.variables
 
 
+@pytest.mark.slow
 def test_same_case_same_run(run_file, tmp_path):
     res = bedsim("run", run_file / "c.yaml", "-o", tmp_path / "again.nc")
     assert res.returncode == 0, res.stderr
@@ -73,6 +75,7 @@ def test_same_case_same_run(run_file, tmp_path):
             np.testing.assert_array_equal(a[var].values, b[var].values)
 
 
+@pytest.mark.slow
 def test_run_from_a_bed_file_matches_the_built_bed(run_file, tmp_path):
     bed = tmp_path / "bed.nc"
     assert bedsim("build-bed", run_file / "c.yaml", "-o", bed).returncode == 0
@@ -82,6 +85,7 @@ def test_run_from_a_bed_file_matches_the_built_bed(run_file, tmp_path):
         np.testing.assert_array_equal(a["x"].values, b["x"].values)
 
 
+@pytest.mark.slow
 def test_killed_run_keeps_its_flushed_frames(tmp_path):
     case = tmp_path / "long.yaml"
     case.write_text(CASE.replace("duration: 0.05", "duration: 50.0"))

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.optimize import nnls as scipy_nnls
 
-from bedsim.bed import rest_states
-from bedsim.contacts import descent_direction, is_locked, is_stable, nnls
+from bedsim.build.bed import rest_states
+from bedsim.core.contacts import descent_direction, is_locked, is_stable, nnls
 
 from .oracles import contact_normals, lp_in_cone, lp_locked, paper_triplet_locked
 
@@ -57,7 +57,8 @@ def tetrahedral_pocket(side_height=None):
     below = []
     for ang in (0.0, 2 * np.pi / 3, 4 * np.pi / 3):
         # support centres at horizontal distance d / sqrt(3), depth sqrt(2/3) d
-        below.append(np.array([np.cos(ang) / np.sqrt(3), np.sin(ang) / np.sqrt(3), -np.sqrt(2 / 3)]) * d)
+        below.append(np.array([np.cos(ang) / np.sqrt(3), np.sin(ang) / np.sqrt(3),
+                               -np.sqrt(2 / 3)]) * d)
     supports = list(below)
     if side_height is not None:
         h = side_height * d
@@ -114,7 +115,7 @@ def test_descent_is_zero_at_rest_and_tangent_on_one_support():
 
 
 def test_groove_normal_forces_do_not_lift_the_grain():
-    # PHYSICS.md section 2: with non-orthogonal normals, sum_j (F.n_j) n_j is
+    # docs/engine.md, "Constrained motion": with non-orthogonal normals, sum_j (F.n_j) n_j is
     # wrong; the NNLS forces balance gravity's normal part exactly
     n1, n2 = unit([1.0, 0.0, 1.0]), unit([-1.0, 0.0, 1.5])
     normals = np.array([n1, n2])
@@ -125,6 +126,7 @@ def test_groove_normal_forces_do_not_lift_the_grain():
     assert (lam > 0).all()
 
 
+@pytest.mark.slow
 def test_bed_states_agree_with_lp_oracle(mixed_bed):
     pos, diameter, length, width = mixed_bed
     state, ncontact = rest_states(pos, diameter, length, width, 1e-9)
@@ -136,23 +138,23 @@ def test_bed_states_agree_with_lp_oracle(mixed_bed):
     assert (state == 4).sum() > 50 and (state == 5).sum() > 50
 
 
+@pytest.mark.slow
 def test_contact_counts_recounted_around_moved_grains_equal_a_full_count():
     # Output frames recount contacts only around the grains that moved since
     # the last frame; under a flow that moves grains, every frame must equal
     # a count of every grain afresh.
     import numpy as np
 
-    from bedsim.contacts import count_contacts
-    from bedsim.run import frame_contacts
+    from bedsim.core.contacts import count_contacts
 
     from .enginekit import MIXED_BED, sim_from_case_text
 
     sim = sim_from_case_text(MIXED_BED, sets=["forcing.mean=0.9"])
     changed = 0
-    before = frame_contacts(sim)
+    before = sim.contacts_now()
     for _ in range(6):
         sim.advance(100)
-        got = frame_contacts(sim)
+        got = sim.contacts_now()
         g = sim.filled_grid()
         full = np.zeros(len(sim.radius), dtype=np.int64)
         count_contacts(sim.pos, sim.radius, len(sim.radius), g.head, g.nxt, g.dims, g.sizes,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from bedsim.deposition import REST, deposit_bed, first_crossing
+from bedsim.build.geometric import REST, deposit_bed, first_crossing
 
 from .oracles import contact_normals, lp_in_cone, min_image_vec, touching_pairs
 
@@ -98,13 +98,14 @@ def test_no_overlaps_in_built_beds(uniform_bed, mixed_bed):
         assert (pos[:, 2] >= diameter / 2 - 1e-12).all()
 
 
+@pytest.mark.slow
 def test_every_grain_rests_stably(uniform_bed, mixed_bed):
     for pos, diameter, length, width in (uniform_bed, mixed_bed):
         normals = contact_normals(pos, diameter, length, width, tol=1e-9)
         up = np.array([0.0, 0.0, 1.0])
         on_floor = pos[:, 2] - diameter / 2 < 1e-9
         for i, n in enumerate(normals):
-            # PHYSICS.md section 4: the upward vertical in the cone of the normals
+            # docs/engine.md, "States": the upward vertical in the cone of the normals
             assert lp_in_cone(n, up), f"grain {i} is not stable"
             assert on_floor[i] or len(n) >= 3, f"grain {i} rests on {len(n)} grains off the floor"
 
@@ -125,12 +126,13 @@ def test_corner_contacts_in_a_small_box():
     assert (np.linalg.norm(sep, axis=1) < 2 * D).all()
 
 
+@pytest.mark.slow
 def test_dynamic_builder_gives_a_valid_resting_bed():
     """The paper's procedure (bed.method: dynamic): every drop integrated by
     the engine until it rests; the bed is overlap-free and every grain rests
     stably (floor, or the upward vertical in the cone of its contacts)."""
-    from bedsim.bed import build_bed
-    from bedsim.case import case_from_text
+    from bedsim.build.bed import build_bed
+    from bedsim.edge.case import case_from_text
 
     case = case_from_text("seed: 2\ndomain: {length: 0.03, width: 0.03}\n"
                           "grains: {distribution: uniform, diameter: 0.005}\n"

@@ -32,7 +32,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from bedsim.drag import (
+from bedsim.core.drag import (
     CURVE_CONSTANT,
     CURVE_STANDARD,
     RE_MIN,
@@ -41,7 +41,7 @@ from bedsim.drag import (
     slice_areas,
     terminal_velocity,
 )
-from bedsim.jit import jit
+from bedsim.core.jit import jit
 
 # quartz in water at about 20 C
 RHO_S, RHO_F, MU, G = 2650.0, 1000.0, 1.0e-3, 9.81
@@ -181,7 +181,7 @@ def test_drag_coefficient_dispatch():
 
 @jit(cache=False)
 def _slice_drag(speeds, areas, curve, cd_const, rho, diameter, nu):
-    """PHYSICS.md section 3 drag of one grain in a uniform stream, x only:
+    """docs/engine.md, "Drag and wake" drag of one grain in a uniform stream, x only:
     the area-weighted speed sets Re, then sum_k |w_k| w_k dA_k."""
     a = 0.0
     s = 0.0
@@ -209,7 +209,8 @@ def test_laws_compose_in_a_kernel():
         assert _slice_drag(still, areas, curve, 0.45, RHO_F, d, NU) == 0.0
     u = 0.3
     f = _slice_drag(np.full(10, u), areas, CURVE_STANDARD, 0.45, RHO_F, d, NU)
-    assert f == pytest.approx(0.5 * RHO_F * cd_standard(u * d / NU) * u * u * np.pi * r * r, rel=1e-13)
+    assert f == pytest.approx(0.5 * RHO_F * cd_standard(u * d / NU) * u * u * np.pi * r * r,
+                              rel=1e-13)
     assert _slice_drag(np.full(10, -u), areas, CURVE_STANDARD, 0.45, RHO_F, d, NU) == -f
 
 

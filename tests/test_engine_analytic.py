@@ -1,4 +1,4 @@
-"""The integrator against the analytic cases of PHYSICS.md section 6."""
+"""The integrator against the analytic cases of docs/engine.md, "Analytic cases"."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def box(extra="", dt=1e-4, duration=1.0):
 
 def test_rolling_on_a_tilted_floor():
     b = 10.0
-    sim = sim_from_yaml(box("physics: {drag: false}\ngravity: {tilt_deg: %g}\n" % b)
+    sim = sim_from_yaml(box(f"physics: {{drag: false}}\ngravity: {{tilt_deg: {b:g}}}\n")
                         + particles(dict(x=0.05, y=0.025, z=D / 2, diameter=D)))
     assert sim.state[0] == 2  # rolling on the floor from the start
     sim.advance(1000)
@@ -121,7 +121,8 @@ def test_integrator_order_on_a_smooth_roll():
     def final(dt):
         sim = sim_from_yaml(box("physics: {drag: false}\n", dt=dt)
                             + particles(dict(x=0.1, y=0.025, z=D / 2, diameter=D, fixed="true"),
-                                        dict(x=0.1 + 0.001, y=0.025, z=D / 2 + math.sqrt(D**2 - 1e-6),
+                                        dict(x=0.1 + 0.001, y=0.025,
+                                             z=D / 2 + math.sqrt(D**2 - 1e-6),
                                              diameter=D, vy=0.02)))
         sim.advance(int(round(0.016 / dt)))
         assert sim.state[1] == 2  # still rolling: a smooth case, no contact event

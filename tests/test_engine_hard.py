@@ -10,7 +10,8 @@ import pytest
 from .enginekit import particles, sim_from_yaml
 
 D = 0.005
-BOX = "domain: {length: 0.2, width: 0.05}\ntime: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}\n"
+BOX = ("domain: {length: 0.2, width: 0.05}\n"
+       "time: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}\n")
 
 
 def apex(forcing=""):
@@ -85,13 +86,14 @@ def test_two_impacts_within_one_step():
     sim = sim_from_yaml("domain: {length: 0.2, width: 0.05}\n"
                         "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
                         "physics: {drag: false}\n"
-                        + particles(dict(x=0.1 - 0.6 * D, y=0.025, z=D / 2, diameter=D, fixed="true"),
-                                    dict(x=0.1 + 0.6 * D, y=0.025, z=D / 2, diameter=D, fixed="true"),
-                                    dict(x=0.1, y=0.025, z=D / 2 + 0.8 * D + 1e-4, diameter=D, vz=-0.3)))
+                        + particles(
+                            dict(x=0.1 - 0.6 * D, y=0.025, z=D / 2, diameter=D, fixed="true"),
+                            dict(x=0.1 + 0.6 * D, y=0.025, z=D / 2, diameter=D, fixed="true"),
+                            dict(x=0.1, y=0.025, z=D / 2 + 0.8 * D + 1e-4, diameter=D, vz=-0.3)))
     st0 = sim.stats.copy()
     sim.advance(1)
     impacts = (sim.stats - st0)
-    from bedsim.engine import STAT_DAMPED, STAT_REBOUNDS
+    from bedsim.core.step.diagnostics import STAT_DAMPED, STAT_REBOUNDS
     assert impacts[STAT_DAMPED] + impacts[STAT_REBOUNDS] >= 2
     for j in (0, 1):
         assert np.linalg.norm(sim.pos[2] - sim.pos[j]) - D > -1e-9
@@ -129,7 +131,8 @@ def test_the_nearer_of_two_grains_hit_within_one_step_is_hit_first(sign):
                         "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
                         "physics: {drag: false, buoyancy: false, added_mass: false}\n"
                         "gravity: {g: 1.0e-6}\n"
-                        + particles(near, far, dict(x=0.1, y=0.025, z=z, diameter=D, vx=3.0 * sign)))
+                        + particles(near, far,
+                                    dict(x=0.1, y=0.025, z=z, diameter=D, vx=3.0 * sign)))
     sim.advance(1)
     assert sim.stats_dict()["rebounds"] == 1
     assert sim.vel[2, 0] * sign < 0 and abs(sim.vel[2, 1]) < 1e-9  # straight back off N
@@ -139,11 +142,11 @@ def test_the_nearer_of_two_grains_hit_within_one_step_is_hit_first(sign):
 
 
 def test_a_move_that_would_end_deeper_in_a_neighbour_is_found():
-    # The last guard of a step (engine.deepens_overlap): a move that leaves
+    # The last guard of a step (bedsim.core.step.events.deepens_overlap): a move that leaves
     # the grain deeper than the tolerance in another grain or the floor, and
     # deeper than where it began, is refused; overlaps within the tolerance,
     # or shallower than at the start, are not.
-    from bedsim import engine
+    from bedsim.core.step.events import deepens_overlap
 
     sim = sim_from_yaml(BOX + particles(dict(x=0.1, y=0.025, z=D / 2, diameter=D, fixed="true"),
                                         dict(x=0.1 + D, y=0.025, z=D / 2, diameter=D)))
@@ -153,9 +156,8 @@ def test_a_move_that_would_end_deeper_in_a_neighbour_is_found():
     start = sim.pos[1].copy()
 
     def deeper(x_new, x_old=start):
-        return engine.deepens_overlap(1, np.array(x_new, float), np.array(x_old, float), sim.pos,
-                                      sim.radius, g.head, g.nxt, g.dims, g.sizes, sim.prm, 0.0,
-                                      cand)
+        return deepens_overlap(1, np.array(x_new, float), np.array(x_old, float), sim.grains, g,
+                               sim.prm, 0.0, cand)
 
     towards = start - np.array([1.0, 0.0, 0.0])
     assert deeper(start + 2 * tol * (towards - start))  # 2 tol into grain 0

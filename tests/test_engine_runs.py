@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
-from bedsim.drag import terminal_velocity
-from bedsim.forcing import make_forcing
+from bedsim.core.drag import terminal_velocity
+from bedsim.core.forcing import make_forcing
 
 from .enginekit import particles, sim_from_case_text, sim_from_yaml
 from .oracles import touching_pairs
@@ -29,14 +28,17 @@ def overlaps(sim):
     return -gap.min() if len(gap) else 0.0
 
 
+@pytest.mark.slow
 def test_ambiguous_support_choices_and_jams_die_out_in_still_water():
-    # PHYSICS.md 2: near a climbing threshold no support set may be consistent
+    # docs/engine.md, "Constrained motion": near a climbing threshold no support set
+    # may be consistent
     # (M_t != M_n); the tie-break must not chatter indefinitely. Under strong
     # forcing such choices and the jams they lead to are frequent; once the
     # flow stops, every grain must come to rest and both must stop.
-    from bedsim.case import case_from_text
-    from bedsim.forcing import make_forcing
-    from bedsim.simulation import Grains, Simulation
+    from bedsim.core.forcing import make_forcing
+    from bedsim.core.records import Grains
+    from bedsim.driver.simulation import Simulation
+    from bedsim.edge.case import case_from_text
 
     sim = sim_from_case_text(STRONG)
     sim.advance(2000)
@@ -62,6 +64,7 @@ def test_ambiguous_support_choices_and_jams_die_out_in_still_water():
         assert after[key] == before[key]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dt, seed, duration",
                          [(1e-4, 3, 0.6), (1e-3, 1, 0.6), (2e-3, 1, 0.6), (2e-3, 2, 3.0)])
 def test_paper_bed_keeps_grains_apart(dt, seed, duration):
@@ -83,9 +86,9 @@ def test_paper_bed_keeps_grains_apart(dt, seed, duration):
     #   starts and stops added up).
     from pathlib import Path
 
-    from bedsim.case import load_case
-    from bedsim.run import initial_grains
-    from bedsim.simulation import Simulation
+    from bedsim.commands.run import initial_grains
+    from bedsim.driver.simulation import Simulation
+    from bedsim.edge.case import load_case
 
     case = load_case(Path(__file__).resolve().parents[1] / "configs" / "paper_mixed.yaml",
                      [f"time.dt={dt}", f"seed={seed}"])
@@ -101,6 +104,7 @@ def test_paper_bed_keeps_grains_apart(dt, seed, duration):
     assert (sim.state <= 3).sum() >= 20  # the forcing moves grains
 
 
+@pytest.mark.slow
 def test_strong_forcing_run_keeps_grains_apart_and_counts_flux():
     sim = sim_from_case_text(STRONG)
     x0, xu0 = sim.pos[:, 0].copy(), sim.xu.copy()
@@ -114,7 +118,7 @@ def test_strong_forcing_run_keeps_grains_apart_and_counts_flux():
         assert overlaps(sim) < 2 * sim.case.collisions.tolerance
         assert (sim.pos[:, 2] - sim.radius > -2e-9).all()
     assert moved >= 5  # the forcing moves grains
-    # PHYSICS.md section 6: integral of q dt = sum V (dx_unwrapped - dx_wrapped) / (L W)
+    # docs/engine.md, "Analytic cases": integral of q dt = sum V (dx_unwrapped - dx_wrapped) / (L W)
     # integral of q dt is the net volume through x = L per unit width
     length, width = sim.case.domain.length, sim.case.domain.width
     rhs = float(np.sum(sim.vol * ((sim.xu - xu0) - (sim.pos[:, 0] - x0)))) / (length * width)
@@ -122,6 +126,7 @@ def test_strong_forcing_run_keeps_grains_apart_and_counts_flux():
     assert total / width == pytest.approx(rhs, rel=1e-12, abs=1e-18)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("buried", ["sheltered", "exposed"])
 def test_direct_and_shortcut_engines_agree(buried):
     runs = []
@@ -141,6 +146,7 @@ def test_direct_and_shortcut_engines_agree(buried):
     assert st_a["rest_evaluations"] < st_b["rest_evaluations"]
 
 
+@pytest.mark.slow
 def test_bed_at_zero_flow_stays_put_default_engine():
     sim = sim_from_case_text(BED)
     p0 = sim.pos.copy()
@@ -153,6 +159,7 @@ def test_bed_at_zero_flow_stays_put_default_engine():
     assert sim.stats_dict()["rest_evaluations"] - evals0 <= len(sim.radius)
 
 
+@pytest.mark.slow
 def test_bed_at_zero_flow_stays_put_direct_engine():
     sim = sim_from_case_text(BED, sets=["engine.direct=true"])
     p0 = sim.pos.copy()
@@ -174,17 +181,18 @@ def test_terminal_settling_follows_the_drag_curve():
 def test_a_moving_grain_drops_only_the_verdicts_of_grains_it_touches():
     # A verdict depends on the contact set only: a grain that passes close by
     # (1 mm gap) leaves it cached, one that touches drops it.
-    from bedsim import engine
+    from bedsim.core.state import CACHED, STALE
+    from bedsim.core.step.invalidate import invalidate_around
 
     sim = sim_from_yaml("domain: {length: 0.05, width: 0.05}\n"
-                        "time: {dt: 1.0e-4, duration: 0.01}\n" + particles({"x": 0.010, "y": 0.02, "z": 0.0025, "diameter": 0.005},
-                        {"x": 0.030, "y": 0.02, "z": 0.0025, "diameter": 0.005}))
+                        "time: {dt: 1.0e-4, duration: 0.01}\n"
+                        + particles({"x": 0.010, "y": 0.02, "z": 0.0025, "diameter": 0.005},
+                                    {"x": 0.030, "y": 0.02, "z": 0.0025, "diameter": 0.005}))
     g = sim.filled_grid()
     cand = np.empty(64, dtype=np.int64)
-    for x, expect in ((0.0161, engine.CACHED), (0.0150, engine.STALE)):
-        sim.valid[:] = engine.CACHED
+    for x, expect in ((0.0161, CACHED), (0.0150, STALE)):
+        sim.valid[:] = CACHED
         mover = np.array([x, 0.02, 0.0025])
-        engine.invalidate_around(mover, 0.0025, sim.pos, sim.radius, sim.state, g.head, g.nxt,
-                                 g.dims, g.sizes, sim.prm, 0.0, sim.valid, cand)
+        invalidate_around(mover, 0.0025, sim.grains, g, sim.prm, 0.0, sim.valid, cand)
         assert sim.valid[0] == expect
-        assert sim.valid[1] == engine.CACHED  # 14 mm away either way
+        assert sim.valid[1] == CACHED  # 14 mm away either way

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 from scipy import integrate, signal
 
-from bedsim.case import case_from_text
-from bedsim.errors import InputError
-from bedsim.forcing import Forcing, make_forcing, sample, sample_at
+from bedsim.commands.run import load_forcing as make_forcing
+from bedsim.core.forcing import Forcing, sample, sample_at
+from bedsim.edge.case import case_from_text
+from bedsim.edge.errors import InputError
 
 L = 0.2  # domain length used throughout, m
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bedsim.geometry import min_image, periodic_images, wrap
-from bedsim.neighbours import allocate, fill, gather, insert
+from bedsim.core.geometry import min_image, periodic_images, wrap
+from bedsim.core.neighbours import allocate, fill, gather, insert
 
 from .oracles import min_image_vec
 
@@ -68,4 +68,5 @@ def test_cell_list_reports_overflow():
     assert not insert(1, pos, grid.head, grid.nxt, grid.dims, grid.sizes)
     assert fill(pos, 2, grid.head, grid.nxt, grid.dims, grid.sizes) == 1
     tiny = np.empty(0, dtype=np.int64)
-    assert gather(0.01, 0.01, 0.01, 0.0, 0.01, grid.head, grid.nxt, grid.dims, grid.sizes, tiny) == -1
+    assert gather(0.01, 0.01, 0.01, 0.0, 0.01,
+                  grid.head, grid.nxt, grid.dims, grid.sizes, tiny) == -1

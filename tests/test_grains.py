@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 from scipy import integrate, stats
 
-from bedsim.grains import (draw_diameters, lognormal_parameters, median_by_number,
-                           median_by_volume, truncated_lognormal_cdf)
+from bedsim.build.grains import (
+    draw_diameters,
+    lognormal_parameters,
+    median_by_number,
+    median_by_volume,
+    truncated_lognormal_cdf,
+)
 
 
 class Lognormal:
@@ -23,7 +28,7 @@ class Uniform:
 
 def test_paper_mixture_parameters():
     mu, sigma = lognormal_parameters(0.005, 0.002)
-    assert sigma == pytest.approx(0.385, abs=5e-4)  # PHYSICS.md section 3
+    assert sigma == pytest.approx(0.385, abs=5e-4)  # docs/engine.md, "Drag and wake"
     # parent lognormal: number median exp(mu), volume median exp(mu + 3 sigma^2)
     assert np.exp(mu) == pytest.approx(0.0046, abs=5e-5)
     assert np.exp(mu + 3 * sigma**2) == pytest.approx(0.0072, abs=1e-4)
@@ -37,7 +42,8 @@ def test_truncated_lognormal_goodness_of_fit(g):
     ks = stats.kstest(d, lambda x: truncated_lognormal_cdf(x, g.mean, g.std, g.min, g.max))
     assert ks.pvalue > 0.01
     # a wrong distribution (the untruncated parent, or a shifted one) is rejected
-    wrong = stats.kstest(d, lambda x: truncated_lognormal_cdf(x, g.mean * 1.05, g.std, g.min, g.max))
+    wrong = stats.kstest(d, lambda x: truncated_lognormal_cdf(x, g.mean * 1.05, g.std,
+                                                              g.min, g.max))
     assert wrong.pvalue < 1e-6
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bedsim.deposition import deposit_bed
-from bedsim.grains import draw_diameters
-from bedsim.packing import bulk_slab, slab_packing_fraction, sphere_volume_between
+from bedsim.build.geometric import deposit_bed
+from bedsim.build.grains import draw_diameters
+from bedsim.build.packing import bulk_slab, slab_packing_fraction, sphere_volume_between
 
 from .conftest import box_for
 from .test_grains import Lognormal
@@ -32,8 +32,8 @@ def test_uniform_bed_packing_matches_sequential_deposition_literature():
     n, d = 6000, 0.005
     side = box_for(n, d, depth_grains=12)
     diameter = np.full(n, d)
-    pos, status, _legs, _grid = deposit_bed(diameter, np.random.default_rng(21).random((n, 2)) * side,
-                                            side, side, 1e-9)
+    drops = np.random.default_rng(21).random((n, 2)) * side
+    pos, status, _legs, _grid = deposit_bed(diameter, drops, side, side, 1e-9)
     assert (status == 0).all()
     z_lo, z_hi = bulk_slab(pos, diameter)
     assert z_hi - z_lo > 6 * d  # a real bulk, away from floor and surface
@@ -44,12 +44,13 @@ def test_uniform_bed_packing_matches_sequential_deposition_literature():
 def test_lognormal_bed_packing_is_reported():
     """The paper's mixture (number-basis mean 5 mm, std 2 mm, truncated to
     1-20 mm) packs denser than equal spheres: small grains fill the pockets.
-    The value is printed (run pytest -s) and quoted in the README."""
+    The value is printed (run pytest -s) and quoted in docs/validation.md."""
     g = Lognormal()
     rng = np.random.default_rng(8)
     diameter = draw_diameters(g, 8000, rng)
     side = 0.12
-    pos, status, _legs, _grid = deposit_bed(diameter, rng.random((8000, 2)) * side, side, side, 1e-9)
+    pos, status, _legs, _grid = deposit_bed(diameter, rng.random((8000, 2)) * side,
+                                            side, side, 1e-9)
     assert (status == 0).all()
     z_lo, z_hi = bulk_slab(pos, diameter)
     phi = slab_packing_fraction(pos, diameter, side, side, z_lo, z_hi)

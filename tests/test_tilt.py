@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 from scipy.optimize import nnls as scipy_nnls
 
-from bedsim.tilt import critical_tilt, pocket_angles, surface_mask
+from bedsim.commands.tilt import critical_tilt, pocket_angles, surface_mask
 from tests.enginekit import particles, sim_from_case_text, sim_from_yaml
 
 D = 0.01
@@ -92,6 +92,7 @@ def test_engine_moves_the_grain_just_above_the_pocket_angle_only(first, angle):
     assert moved[0.3] > 1e-5
 
 
+@pytest.mark.slow
 def test_critical_tilt_against_an_independent_scan():
     """Random pockets: the closed form equals the first tilt at which
     scipy's NNLS (an independent solver) can no longer balance the load."""
@@ -111,7 +112,8 @@ def test_critical_tilt_against_an_independent_scan():
             assert np.isnan(b)
             continue
         first_move = tilts[np.argmin(rests)] if not all(rests) else math.pi / 2
-        assert math.degrees(first_move) - 0.01 - 1e-6 <= math.degrees(b) <= math.degrees(first_move) + 1e-6
+        first_deg = math.degrees(first_move)
+        assert first_deg - 0.01 - 1e-6 <= math.degrees(b) <= first_deg + 1e-6
         checked += 1
     assert checked >= 15
 
@@ -163,7 +165,8 @@ def test_surface_mask_against_brute_force(bed_sim):
 
 
 def test_grain_under_an_overhang_is_not_at_the_top():
-    rows = triplet_rows(0.0) + [dict(x=0.05 + 0.3 * D, y=0.05, z=0.04, diameter=2 * D, fixed="true")]
+    rows = triplet_rows(0.0) + [dict(x=0.05 + 0.3 * D, y=0.05, z=0.04, diameter=2 * D,
+                                     fixed="true")]
     exact, _, top = pocket_angles(scene(rows), "exact")
     assert not top[3] and np.isnan(exact[3])
 
@@ -184,6 +187,7 @@ def bed_file(tmp_path_factory):
     return folder
 
 
+@pytest.mark.slow
 def test_cli_writes_a_tilt_file(bed_file, bed_sim):
     res = bedsim("tilt-test", bed_file / "bed.nc", "-o", bed_file / "t.nc", "-q")
     assert res.returncode == 0, res.stderr
@@ -202,6 +206,7 @@ def test_cli_writes_a_tilt_file(bed_file, bed_sim):
         np.testing.assert_allclose(a[ok], exact[ok], rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_cli_case_file_form_and_determinism(bed_file):
     (bed_file / "tilt.yaml").write_text("tilt: {input: bed.nc, method: stepping, step_deg: 0.1}\n")
     res = bedsim("tilt-test", "tilt.yaml", "-o", "t2.nc", "-q", cwd=bed_file)
@@ -215,6 +220,7 @@ def test_cli_case_file_form_and_determinism(bed_file):
             {k: v for k, v in b.attrs.items() if k != "date_created"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args, key", [
     (["missing.nc"], "missing.nc"),
     (["c.yaml"], "only 'name' and 'tilt' belong here"),   # a run's case file

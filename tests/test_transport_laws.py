@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from bedsim import transport_laws as laws
+from bedsim.analysis import transport_laws as laws
 
 
 def test_laws_at_hand_computed_points():

@@ -7,9 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from bedsim import engine
-from bedsim.tilt import surface_mask
-from bedsim.wake import buried_code, drag_force, fully_buried, is_buried, slice_wake, wake_candidates
+from bedsim.commands.tilt import surface_mask
+from bedsim.core.wake import (
+    buried_code,
+    drag_force,
+    fully_buried,
+    is_buried,
+    slice_wake,
+    wake_candidates,
+)
 
 from .enginekit import MIXED_BED, particles, sim_from_case_text, sim_from_yaml
 
@@ -34,12 +40,9 @@ def shading(sim, i):
     ns = len(sim.zeta)
     fac, mk, rt = np.empty(ns), np.empty(ns, dtype=np.int64), np.empty(ns)
     p = sim.prm
-    n = wake_candidates(i, sim.pos[i], sim.radius[i], 0.0, sim.pos, sim.radius, sim.state,
-                        sim.fixed, g.head, g.nxt, g.dims, g.sizes, p.wake_search, p.r_max, p.bury,
-                        cand, wc)
+    n = wake_candidates(i, sim.pos[i], sim.radius[i], 0.0, sim.grains, g, p, cand, wc)
     assert n >= 0
-    slice_wake(sim.pos[i], sim.radius[i], wc, n, sim.pos, sim.radius, sim.zeta, p.length,
-               p.width, p.wake_search, p.wake_offset, fac, mk, rt)
+    slice_wake(sim.pos[i], sim.radius[i], wc, n, sim.pos, sim.radius, sim.zeta, p, fac, mk, rt)
     return fac, mk
 
 
@@ -91,8 +94,7 @@ def test_wake_factors_and_buried_slices_match_brute_force(mode):
         np.testing.assert_array_equal(got, buried)
         if mode == "sheltered":  # the hiding sample's shortcut for grains deep in the bed
             g = sim.filled_grid()
-            whole = fully_buried(i, sim.pos[i], sim.radius[i], sim.pos, sim.radius, sim.state,
-                                 sim.fixed, g.head, g.nxt, g.dims, g.sizes, sim.zeta,
+            whole = fully_buried(i, sim.pos[i], sim.radius[i], sim.grains, g, sim.zeta,
                                  sim.prm.r_max)
             assert whole == buried.all()
             n_whole += whole
@@ -125,6 +127,7 @@ def test_a_grain_below_a_resting_grain_feels_no_flow():
     assert drag_x() > 1e-4  # N: 0.5 m/s on a 5 mm sphere
 
 
+@pytest.mark.slow
 def test_the_flow_does_not_reach_inside_a_deep_bed():
     # Grains whose top lies below the lowest top of the surface grains: with
     # the wake law followed into the pores (`exposed`) a steady flow moves
@@ -169,8 +172,8 @@ def test_tied_wake_makers_go_to_the_smaller_index_whatever_their_order():
             wc[-1] = 2
             wc[-2], wc[-3] = bury
             fac, mk, rt = np.empty(ns), np.empty(ns, dtype=np.int64), np.empty(ns)
-            slice_wake(sim.pos[0], sim.radius[0], wc, 2, sim.pos, sim.radius, sim.zeta,
-                       p.length, p.width, p.wake_search, p.wake_offset, fac, mk, rt)
+            slice_wake(sim.pos[0], sim.radius[0], wc, 2, sim.pos, sim.radius, sim.zeta, p, fac,
+                       mk, rt)
             answers.append(mk.copy())
     for mk in answers:
         np.testing.assert_array_equal(mk, answers[0])

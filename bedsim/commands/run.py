@@ -1,0 +1,109 @@
+"""``bedsim run``: where the grains come from, the run loop, the run file.
+
+Grains come from ``scene.particles`` if the case has them, else from a bed
+file (``--bed``), else from a bed built exactly as ``build-bed`` would with
+the same case and seed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bedsim.build.bed import build_bed
+from bedsim.build.grains import median_by_number, median_by_volume
+from bedsim.core.forcing import Forcing, make_forcing
+from bedsim.core.records import Grains
+from bedsim.driver.simulation import Schedule, Simulation
+from bedsim.io.forcing_files import read_series
+from bedsim.io.netcdf import RunWriter, grains_from_file, provenance_attrs
+
+
+def grains_from_scene(case) -> Grains:
+    ps = case.scene.particles
+    return Grains(pos=np.array([[p.x, p.y, p.z] for p in ps], dtype=float),
+                  vel=np.array([[p.vx, p.vy, p.vz] for p in ps], dtype=float),
+                  diameter=np.array([p.diameter for p in ps], dtype=float),
+                  fixed=np.array([bool(p.fixed) for p in ps]))
+
+
+def load_forcing(case, sample_dt: float | None = None) -> Forcing:
+    """The :class:`Forcing` of a validated case, reading ``forcing.file``
+    when the kind is ``series`` (see :func:`bedsim.core.forcing.make_forcing`)."""
+    series = read_series(str(case.forcing.file)) if case.forcing.kind == "series" else None
+    return make_forcing(case, sample_dt, series=series)
+
+
+def fix_floor(grains, case):
+    """Grains touching the floor of a built or loaded bed never move, when
+    ``bed.fix_floor_grains`` (the immobile base)."""
+    if case.bed.fix_floor_grains:
+        on_floor = grains.pos[:, 2] - grains.diameter / 2.0 < case.collisions.tolerance
+        grains.fixed = grains.fixed | on_floor
+
+
+def initial_grains(case, bed_path=None, progress=None):
+    """Grains the run starts from, and their D50 by volume and by number [m]."""
+    if case.scene.particles is not None:
+        grains = grains_from_scene(case)
+    elif bed_path is not None:
+        grains = grains_from_file(bed_path, case)
+    else:
+        bed = build_bed(case, progress=progress)
+        grains = Grains(pos=bed.pos, vel=np.zeros_like(bed.pos), diameter=bed.diameter,
+                        fixed=bed.fixed.astype(bool))
+    if case.scene.particles is None:
+        fix_floor(grains, case)
+    return grains, median_by_volume(grains.diameter), median_by_number(grains.diameter)
+
+
+def shields(case, forcing, d50):
+    """tau* (Eq. 53) from u* = ustar_ratio * u_bar (scaled) and D50."""
+    rho_f, rho_s, g = case.fluid.density, case.sediment.density, case.gravity.g
+    return rho_f * forcing.ustar**2 / ((rho_s - rho_f) * g * d50)
+
+
+def phi_scale(case, d50):
+    """The denominator of Eq. 52, ``((s - 1) g D50^3)^(1/2)`` [m2/s]."""
+    s = case.sediment.density / case.fluid.density
+    return math.sqrt(max(s - 1.0, 0.0) * case.gravity.g * d50**3)
+
+
+def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None):
+    """Run the case and write the run file; returns the :class:`Simulation`."""
+    forcing = load_forcing(case)
+    grains, d50, d50n = initial_grains(case, bed_path, build_progress)
+    sim = Simulation(case, grains, forcing, d50)
+    tau = shields(case, forcing, d50)
+    scale = phi_scale(case, d50)
+    attrs = provenance_attrs(case, d50=d50, d50_number=d50n,
+                             title=f"bedsim run '{case.name}'")
+    attrs["tau_star"] = float(tau)
+    attrs["phi_s_mean"] = float("nan")
+    attrs["u_bar"] = float(forcing.u_bar)
+    attrs["u_star"] = float(forcing.ustar)
+    writer = RunWriter(out_path, diameter=grains.diameter, fixed=grains.fixed.astype(np.int8),
+                       attrs=attrs, flush_frames=case.output.flush_frames)
+    sim.classify()
+    fluxes = []
+
+    def frame():
+        sim.sample_hiding()
+        writer.add_frame(sim.time, sim.pos, sim.vel, sim.state, sim.contacts_now(),
+                         forcing.at_inlet(sim.time), sim.xu)
+
+    def flux_bin(t_end, q):
+        fluxes.append(q)
+        writer.add_flux(t_end, q, q / scale if scale > 0 else float("nan"))
+
+    def flush():
+        mean = float(np.mean(fluxes)) / scale if fluxes and scale > 0 else float("nan")
+        extra = {"phi_s_mean": mean, "steps_done": int(sim.step)}
+        extra.update({f"stat_{k}": v for k, v in sim.stats_dict().items()})
+        writer.flush(sim.hiding_ratio(), extra)
+
+    frame()
+    sim.run(Schedule.of(case), on_frame=frame, on_bin=flux_bin, on_flush=flush,
+            progress=progress)
+    return sim

@@ -1,0 +1,402 @@
+"""Contacts of a resting or moving grain, and the cone tests on their normals.
+
+A contact of grain ``i`` is a neighbour ``j`` with surface gap
+``|x_i - x_j| - (r_i + r_j) < tol`` (``collisions.tolerance``, 1e-9 m by
+default), or the floor when ``z_i - r_i < tol``. Its unit normal ``n_j``
+points from the support toward the centre of ``i`` (``+z`` for the floor).
+Normals are stored as rows of a ``(K, 3)`` array.
+
+Everything here rests on one small non-negative least-squares problem
+(:func:`nnls`): ``min_{lam >= 0} |sum_j lam_j n_j - b|``.
+
+- *Stable* (docs/engine.md, "States"): gravity can be balanced by non-negative
+  normal forces, i.e. the upward vertical lies in the cone of the normals:
+  residual of ``b = +z`` is zero.
+- *Locked* (state 5): no direction ``d != 0`` with ``d . n_j >= 0`` for all
+  contacts, i.e. the origin lies strictly inside the convex hull of the
+  normals. Equivalently the cone of the normals is all of R^3, which holds
+  iff it contains the six directions ``+-e_x, +-e_y, +-e_z``. (The paper's
+  triplet-plane test is not equivalent; see tests/test_contacts.py.)
+- *Quasi-static descent*: the steepest direction of motion that does not push
+  into any contact is the projection of the gravity direction ``g`` onto the
+  cone ``{d : d . n_j >= 0}``. By Moreau's decomposition it is
+  ``d = g + sum_j lam_j n_j`` with ``lam = argmin_{lam>=0} |sum lam_j n_j + g|``,
+  and ``lam_j`` are the quasi-static normal forces per unit weight; ``d = 0``
+  means the grain rests stably.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bedsim.core.geometry import moved, separation
+from bedsim.core.jit import jit
+from bedsim.core.neighbours import gather
+from bedsim.core.state import FLOOR, LOCKED, RESTING
+
+CONE_TOL = 1e-9
+"""Residual below which a unit vector counts as inside a cone of unit normals."""
+
+MAX_CONTACTS = 32
+"""Capacity of per-grain contact buffers (equal spheres have at most 12; the
+largest grain of a wide mixture can touch more than 24 small ones)."""
+
+
+@jit
+def _solve_small(m, rhs, n, out):
+    """Solve the ``n x n`` system ``m x = rhs`` (n <= 4) by Gaussian
+    elimination with partial pivoting; ``m`` and ``rhs`` are overwritten.
+    Returns False when the system is singular."""
+    for col in range(n):
+        piv = col
+        big = abs(m[col, col])
+        for r in range(col + 1, n):
+            if abs(m[r, col]) > big:
+                big = abs(m[r, col])
+                piv = r
+        if big < 1e-14:
+            return False
+        if piv != col:
+            for c in range(n):
+                m[col, c], m[piv, c] = m[piv, c], m[col, c]
+            rhs[col], rhs[piv] = rhs[piv], rhs[col]
+        for r in range(col + 1, n):
+            f = m[r, col] / m[col, col]
+            for c in range(col, n):
+                m[r, c] -= f * m[col, c]
+            rhs[r] -= f * rhs[col]
+    for col in range(n - 1, -1, -1):
+        s = rhs[col]
+        for c in range(col + 1, n):
+            s -= m[col, c] * out[c]
+        out[col] = s / m[col, col]
+    return True
+
+
+@jit
+def _normal_equations(normals, active, na, b, m, rhs):
+    """Gram matrix ``m`` and right-hand side ``rhs`` of the least-squares
+    problem over the ``na`` rows listed in ``active``."""
+    for p in range(na):
+        jp = active[p]
+        rhs[p] = normals[jp, 0] * b[0] + normals[jp, 1] * b[1] + normals[jp, 2] * b[2]
+        for q in range(na):
+            jq = active[q]
+            m[p, q] = (normals[jp, 0] * normals[jq, 0] + normals[jp, 1] * normals[jq, 1]
+                       + normals[jp, 2] * normals[jq, 2])
+
+
+@jit
+def _lstsq_subset(normals, active, na, b, out):
+    """Least squares ``min |sum_{a in active} s_a n_a - b|`` over the
+    ``na`` rows listed in ``active``; solution written to ``out[:na]``.
+
+    Normal equations plus one step of iterative refinement: nearly parallel
+    normals (a grain held at the equators of its supports) square the
+    condition number, and the refinement restores the lost digits.
+    """
+    m = np.empty((4, 4))
+    rhs = np.empty(4)
+    _normal_equations(normals, active, na, b, m, rhs)
+    if not _solve_small(m, rhs, na, out):
+        return False
+    res = np.empty(3)
+    for c in range(3):
+        res[c] = b[c]
+        for p in range(na):
+            res[c] -= out[p] * normals[active[p], c]
+    delta = np.empty(4)
+    _normal_equations(normals, active, na, res, m, rhs)
+    if _solve_small(m, rhs, na, delta):
+        for p in range(na):
+            out[p] += delta[p]
+    return True
+
+
+@jit
+def nnls(normals, k, b, lam):
+    """Lawson-Hanson non-negative least squares in three dimensions.
+
+    Minimises ``|sum_j lam_j n_j - b|`` over ``lam >= 0``.
+
+    normals : (>=k, 3) unit rows; k : number used; b : (3,); lam : (>=k,)
+    output. Returns the residual norm. At most three normals are active at
+    the optimum (Caratheodory), so the inner systems are at most 3 x 3.
+    """
+    return nnls_work(normals, k, b, lam, np.empty(4, dtype=np.int64),
+                     np.empty(max(k, 1), dtype=np.bool_), np.empty(max(k, 1), dtype=np.bool_))
+
+
+@jit
+def nnls_work(normals, k, b, lam, active, in_p, banned):
+    """:func:`nnls` with caller-owned work arrays (``active`` (4,) int64,
+    ``in_p`` and ``banned`` (>=k,) bool), for callers that solve many."""
+    for j in range(k):
+        lam[j] = 0.0
+    if k == 0:
+        return np.sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2])
+    na = 0
+    for j in range(k):
+        in_p[j] = False
+        banned[j] = False
+    s = np.empty(4)
+    res = np.empty(3)
+    for _outer in range(3 * k + 6):
+        for c in range(3):
+            res[c] = b[c]
+        for j in range(k):
+            for c in range(3):
+                res[c] -= lam[j] * normals[j, c]
+        best = -1
+        wbest = 1e-13
+        for j in range(k):
+            if in_p[j] or banned[j]:
+                continue
+            w = normals[j, 0] * res[0] + normals[j, 1] * res[1] + normals[j, 2] * res[2]
+            if w > wbest:
+                wbest = w
+                best = j
+        if best < 0 or na >= 3:
+            break
+        active[na] = best
+        na += 1
+        in_p[best] = True
+        for _inner in range(k + 2):
+            if not _lstsq_subset(normals, active, na, b, s):
+                # dependent on the active ones: it cannot lower the residual
+                na -= 1
+                in_p[best] = False
+                banned[best] = True
+                break
+            ok = True
+            for p in range(na):
+                if s[p] <= 0.0:
+                    ok = False
+            if ok:
+                for p in range(na):
+                    lam[active[p]] = s[p]
+                break
+            alpha = 1.0
+            for p in range(na):
+                if s[p] <= 0.0:
+                    x = lam[active[p]]
+                    a = x / (x - s[p]) if x - s[p] > 0.0 else 0.0
+                    if a < alpha:
+                        alpha = a
+            for p in range(na):
+                jp = active[p]
+                lam[jp] += alpha * (s[p] - lam[jp])
+            keep = 0
+            for p in range(na):
+                jp = active[p]
+                if lam[jp] > 1e-15:
+                    active[keep] = jp
+                    keep += 1
+                else:
+                    lam[jp] = 0.0
+                    in_p[jp] = False
+            na = keep
+            if na == 0:
+                break
+    for c in range(3):
+        res[c] = b[c]
+    for j in range(k):
+        for c in range(3):
+            res[c] -= lam[j] * normals[j, c]
+    return np.sqrt(res[0] * res[0] + res[1] * res[1] + res[2] * res[2])
+
+
+@jit
+def in_cone(normals, k, v):
+    """True if the unit vector ``v`` lies in the cone of the ``k`` normals."""
+    lam = np.empty(max(k, 1))
+    return nnls(normals, k, v, lam) < CONE_TOL
+
+
+@jit
+def is_stable(normals, k):
+    """Gravity (along ``-z``) balanced by non-negative normal forces."""
+    up = np.array([0.0, 0.0, 1.0])
+    return in_cone(normals, k, up)
+
+
+_TETRA = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0],
+                   [-1.0, -1.0, 1.0]]) / np.sqrt(3.0)
+"""Vertices of a regular tetrahedron: their positive combinations are all of R^3."""
+
+
+@jit
+def is_locked(normals, k):
+    """State 5 test: the cone of the normals is all of R^3.
+
+    A convex cone is all of R^3 iff it holds four directions whose positive
+    combinations are (the vertices of a regular tetrahedron): four small
+    NNLS problems. A direction that pushes into no contact (``d . n_j >= 0``
+    for all j) along an axis settles "not locked" first, without any."""
+    if k < 4:
+        return False
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            free = True
+            for j in range(k):
+                if sign * normals[j, axis] < 0.0:
+                    free = False
+                    break
+            if free:
+                return False
+    lam = np.empty(k)
+    active = np.empty(4, dtype=np.int64)
+    in_p = np.empty(k, dtype=np.bool_)
+    banned = np.empty(k, dtype=np.bool_)
+    e = np.empty(3)
+    for v in range(4):
+        for c in range(3):
+            e[c] = _TETRA[v, c]
+        if nnls_work(normals, k, e, lam, active, in_p, banned) >= CONE_TOL:
+            return False
+    return True
+
+
+@jit
+def descent_direction(normals, k, g, lam, d):
+    """Steepest admissible direction ``d`` for gravity direction ``g``.
+
+    ``d = g + sum_j lam_j n_j``, ``lam = argmin_{lam >= 0} |sum lam_j n_j + g|``
+    (projection of ``g`` onto the polar of the contact cone). ``lam`` (per unit
+    weight) are the quasi-static normal forces; returns ``|d|``.
+    """
+    mg = np.empty(3)
+    for c in range(3):
+        mg[c] = -g[c]
+    nnls(normals, k, mg, lam)
+    for c in range(3):
+        d[c] = g[c]
+    for j in range(k):
+        for c in range(3):
+            d[c] += lam[j] * normals[j, c]
+    return np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+
+
+@jit
+def find_contacts(i, c, r, pos, radius, n_settled, head, nxt, dims, sizes, r_max,
+                  tol, cand, idx, normals):
+    """Contacts of a sphere of radius ``r`` [m] centred at ``c`` (3,) [m].
+
+    Searches grains ``0 .. n_settled-1`` of the cell list (grain ``i`` itself
+    excluded) and the floor. Writes neighbour indices (``FLOOR`` for the floor)
+    to ``idx`` and unit normals to the rows of ``normals``. Returns the number
+    of contacts, or -1 if a buffer overflowed.
+    """
+    length = sizes[3]
+    width = sizes[4]
+    reach = r + r_max + tol
+    m = gather(c[0], c[1], reach, c[2] - reach, c[2] + reach, head, nxt, dims, sizes, cand)
+    if m < 0:
+        return -1
+    k = 0
+    for p in range(m):
+        j = cand[p]
+        if j == i or j >= n_settled:
+            continue
+        dx, dy, dz = separation(c, pos, j, length, width)
+        dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+        if dist - (r + radius[j]) < tol:
+            if k >= idx.shape[0]:
+                return -1
+            idx[k] = j
+            normals[k, 0] = dx / dist
+            normals[k, 1] = dy / dist
+            normals[k, 2] = dz / dist
+            k += 1
+    if c[2] - r < tol:
+        if k >= idx.shape[0]:
+            return -1
+        idx[k] = FLOOR
+        normals[k, 0] = 0.0
+        normals[k, 1] = 0.0
+        normals[k, 2] = 1.0
+        k += 1
+    return k
+
+
+@jit
+def contact_buffers():
+    """Work arrays of :func:`contacts_of`: ``(cand, idx, normals, centre)``."""
+    return (np.empty(4096, dtype=np.int64), np.empty(MAX_CONTACTS, dtype=np.int64),
+            np.empty((MAX_CONTACTS, 3)), np.empty(3))
+
+
+@jit
+def contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs):
+    """:func:`find_contacts` of grain ``i`` where it is, among all grains;
+    indices and normals land in ``bufs[1]`` and ``bufs[2]``
+    (:func:`contact_buffers`)."""
+    cand, idx, normals, c = bufs
+    for a in range(3):
+        c[a] = pos[i, a]
+    return find_contacts(i, c, radius[i], pos, radius, radius.shape[0], head, nxt, dims, sizes,
+                         r_max, tol, cand, idx, normals)
+
+
+@jit
+def classify_rest(pos, radius, n, head, nxt, dims, sizes, r_max, tol, state, ncontact):
+    """States of grains at rest: 5 (locked) or 4 (able to move), and their
+    number of contacts (floor included). Returns -1, or the first grain whose
+    contact buffers overflowed."""
+    bufs = contact_buffers()
+    normals = bufs[2]
+    for i in range(n):
+        k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
+        if k < 0:
+            return i
+        ncontact[i] = k
+        state[i] = LOCKED if is_locked(normals, k) else RESTING
+    return -1
+
+
+@jit
+def count_contacts(pos, radius, n, head, nxt, dims, sizes, r_max, tol, out):
+    """Touching neighbours of every grain (the floor counted as one) into
+    ``out`` (n,). Returns -1, or the first grain whose buffers overflowed.
+    (The contacts of :func:`classify_rest` without its locked test, which
+    costs most of it: this runs at every output frame.)"""
+    bufs = contact_buffers()
+    for i in range(n):
+        k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
+        if k < 0:
+            return i
+        out[i] = k
+    return -1
+
+
+@jit
+def recount_contacts(pos, old, radius, n, head, nxt, dims, sizes, r_max, tol, out):
+    """Bring the contact counts ``out`` (n,) of :func:`count_contacts`, made
+    when the grains were at ``old`` (n, 3) [m], up to date at ``pos``.
+
+    A count changes only when the grain or one it touches (before or after)
+    moved, so every grain within reach of where a moved grain was or now is
+    is counted afresh, and the rest keep theirs. Returns -1, or the first
+    grain whose buffers overflowed (then count everything afresh)."""
+    bufs = contact_buffers()
+    cand = bufs[0]
+    dirty = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        if not moved(pos, old, i):
+            continue
+        dirty[i] = True
+        reach = radius[i] + r_max + tol
+        for where in (pos[i], old[i]):
+            m = gather(where[0], where[1], reach, where[2] - reach, where[2] + reach, head, nxt,
+                       dims, sizes, cand)
+            if m < 0:
+                return count_contacts(pos, radius, n, head, nxt, dims, sizes, r_max, tol, out)
+            for p in range(m):
+                dirty[cand[p]] = True
+    for i in range(n):
+        if dirty[i]:
+            k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
+            if k < 0:
+                return i
+            out[i] = k
+    return -1

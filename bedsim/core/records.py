@@ -1,0 +1,115 @@
+"""Records of arrays: what the driver hands the compiled kernels, and the
+initial grains a run starts from.
+
+Numba-free. The records are named tuples (numba passes them to a kernel as
+one argument and caches kernels that take them on disk, which a jitclass
+does not allow). Every array in a record is C-contiguous and of one fixed
+dtype, so that each kernel compiles once; scalars that change during a run
+live in 1-element arrays, since a named tuple is immutable.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class Grains:
+    """Initial grains: (N, 3) ``pos`` [m], (N, 3) ``vel`` [m/s], (N,)
+    ``diameter`` [m], (N,) bool ``fixed``."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    diameter: np.ndarray
+    fixed: np.ndarray
+
+
+# ---------------------------------------------------------------------------
+# Records the compiled step takes (N grains, ns wake slices per grain)
+# ---------------------------------------------------------------------------
+
+GrainArrays = namedtuple("GrainArrays", [
+    "pos",     # (N, 3) float64 [m] centres, x in [0, L), y in [0, W)
+    "vel",     # (N, 3) float64 [m/s] centre velocities
+    "radius",  # (N,) float64 [m]
+    "vol",     # (N,) float64 [m3] volumes G
+    "state",   # (N,) int8 1..5 (bedsim.core.state)
+    "fixed",   # (N,) bool: never moves
+    "sup",     # (N, 2) int64 supports of a moving grain: grain index, FLOOR or NONE
+    "xu",      # (N,) float64 [m] unwrapped x (displacement through the periodic box)
+])
+"""Every grain's state: what a step reads and writes."""
+
+Verdicts = namedtuple("Verdicts", [
+    "valid",   # (N,) int8 cache kind (STALE, CACHED, UNCACHED, WAKE in bedsim.core.state)
+    "u_lo",    # (N,) float64 [m/s] lowest local velocity at which the contacts still hold
+    "u_hi",    # (N,) float64 [m/s] highest one
+    "makers",  # (N, ns) int64 wake maker of each slice (-1 none; buried_code(j) buried by j)
+    "ratios",  # (N, ns) float64 l_d / h_p of each slice's wake maker (inf none)
+    "looked",  # (N, 2 + MAX_CONTACTS) int64: step last looked at, contact count, contacts
+])
+"""The cached verdicts of resting grains (the shortcuts; unused with
+``engine.direct``)."""
+
+Grid = namedtuple("Grid", [
+    "head",    # (ncells,) int64 first grain of each cell, -1 empty
+    "nxt",     # (N,) int64 next grain in the same cell, -1 last
+    "dims",    # (3,) int64 cells along x, y, z
+    "sizes",   # (3,) float64 [m] cell edge lengths
+])
+"""The cell list of :mod:`bedsim.core.neighbours`."""
+
+Flow = namedtuple("Flow", [
+    "useries",  # (n,) float64 [m/s] forcing samples u0 at forcing times f_t0 + k f_dt
+    "zeta",     # (ns,) float64 slice heights over the radius, in (-1, 1)
+    "area",     # (ns,) float64 slice areas over r^2
+])
+"""What the fluid force needs besides the grains and the parameters."""
+
+Ledger = namedtuple("Ledger", [
+    "crossing",  # (1,) float64 [m3] net grain volume through x = L since last taken
+    "stats",     # (N_COUNTERS,) int64 event counters, then phase cycle counters
+])
+"""What a step accumulates for the driver."""
+
+Scratch = namedtuple("Scratch", [
+    "cand",  # (8192,) int64 neighbour candidates of a search
+    "wc",    # (4096,) int64 wake candidates of the moving grain
+    "idx",   # (MAX_CONTACTS,) int64 contacts: grain index or FLOOR
+    "nrm",   # (MAX_CONTACTS, 3) float64 contact normals, from the contact toward the grain
+    "dinv",  # (MAX_CONTACTS,) float64 1 / (r + r_j) [1/m], 0 for the floor
+    "fac",   # (ns,) float64 wake factor of each slice
+    "mk",    # (ns,) int64 wake maker of each slice
+    "rt",    # (ns,) float64 l_d / h_p of each slice's maker
+    "work",  # (11, 3) float64 RK4 stages: 4 accelerations, 4 velocities, state, velocity, force
+])
+"""Buffers one grain's work needs, reused from grain to grain."""
+
+Motion = namedtuple("Motion", [
+    "i",       # the moving grain
+    "sups",    # (2,) int64 its supports
+    "k",       # how many of them hold (0, 1, 2)
+    "nwc",     # how many wake candidates scr.wc holds
+    "grains",  # GrainArrays
+    "flow",    # Flow
+    "prm",     # Params
+    "scr",     # Scratch
+])
+"""Everything the force on a moving grain depends on during one leg of its
+step: the context the integrator passes to the one force entry point."""
+
+World = namedtuple("World", [
+    "grains",    # GrainArrays
+    "verdicts",  # Verdicts
+    "grid",      # Grid
+    "flow",      # Flow
+    "prm",       # Params
+    "scr",       # Scratch
+    "ledger",    # Ledger
+    "slack",     # float [m]: how far any grain can move in this step (stale cell lists)
+    "step",      # int: the step's number (t = step dt)
+])
+"""Everything one step works on, built once per step by the step loop."""

@@ -1,0 +1,96 @@
+"""Forces on a grain: the one force entry point of the step.
+
+:func:`motion_accel` is what the integrator calls: the fluid force (drag on
+the wake-shaded slices, Eqs. 1-4 and 51), the weight with buoyancy, and the
+acceleration on the grain's supports in vector form (docs/engine.md,
+"Constrained motion"). Add a force in :func:`grain_force` (with a
+``physics`` switch in :class:`bedsim.core.params.Params`) and every caller,
+the integrator included, sees it.
+"""
+
+from __future__ import annotations
+
+from bedsim.core.forcing import sample_at
+from bedsim.core.jit import jit
+from bedsim.core.motion import constrained_accel, support_normal, tangential_mass
+from bedsim.core.wake import drag_force, slice_wake
+
+
+@jit
+def local_velocity(x, t, useries, prm):
+    """Forcing velocity u(x, t) [m/s] (frozen turbulence, docs/engine.md "Forcing")."""
+    return sample_at(useries, prm.f_t0, prm.f_dt, prm.lag, prm.u_bar, x[0], t)
+
+
+@jit
+def wake_factors(x, r, wc, nwc, g, flow, prm, fac, mk, rt):
+    """Slice factors ``fac``, makers ``mk`` and ratios ``rt`` (ns,) of a grain
+    of radius ``r`` [m] at ``x`` from the ``nwc`` candidates in ``wc`` (all 1,
+    no makers, without wake)."""
+    if prm.wake_on:
+        slice_wake(x, r, wc, nwc, g.pos, g.radius, flow.zeta, prm, fac, mk, rt)
+    else:
+        for k in range(flow.zeta.shape[0]):
+            mk[k] = -1
+            fac[k] = 1.0
+            rt[k] = float("inf")
+
+
+@jit
+def drag_and_weight(i, u, v, fac, mk, g, flow, prm, force):
+    """Drag on the slices (when switched on) plus the weight [N] of grain
+    ``i`` moving at ``v`` [m/s] in local velocity ``u`` [m/s], into ``force``
+    (3,); returns ``U_r^2`` [m2/s2] (Eq. 4)."""
+    ur2 = u * u
+    if prm.drag_on:
+        ur2 = drag_force(u, v, g.radius[i], fac, mk, g.vel, flow.area, prm.rho_f, prm.mu,
+                         prm.u_bar, prm.wake_on, prm.curve, prm.cd_const, force)
+    else:
+        force[0] = 0.0
+        force[1] = 0.0
+        force[2] = 0.0
+    w = g.vol[i] * prm.rho_weight
+    force[0] += w * prm.gx
+    force[2] += w * prm.gz
+    return ur2
+
+
+@jit
+def grain_force(i, x, v, t, nwc, g, flow, prm, scr, force):
+    """Total force [N] on grain ``i`` at ``x`` [m], ``v`` [m/s] and time ``t``
+    [s] into ``force`` (3,): drag on the slices (wake from the ``nwc``
+    candidates in ``scr.wc``) plus the weight, buoyancy included when
+    switched on. Returns ``(u, U_r^2)``."""
+    u = local_velocity(x, t, flow.useries, prm)
+    if prm.drag_on:
+        wake_factors(x, g.radius[i], scr.wc, nwc, g, flow, prm, scr.fac, scr.mk, scr.rt)
+    return u, drag_and_weight(i, u, v, scr.fac, scr.mk, g, flow, prm, force)
+
+
+@jit
+def normal_mass(i, vol, prm):
+    """``M_n = G (rho_s + C_m rho_f)`` [kg]."""
+    return vol[i] * (prm.rho_s + prm.cm_rho_f)
+
+
+@jit
+def motion_accel(x, v, t, ctx, acc, lam):
+    """The force entry point: acceleration ``acc`` (3,) [m/s2] of the grain
+    ``ctx.i`` at (x, v, t) on its ``ctx.k`` supports ``ctx.sups`` (a
+    :class:`bedsim.core.records.Motion`), normal forces [N] in ``lam``.
+    Returns False for a degenerate support pair."""
+    scr = ctx.scr
+    g = ctx.grains
+    prm = ctx.prm
+    i = ctx.i
+    k = ctx.k
+    nrm = scr.nrm
+    dinv = scr.dinv
+    force = scr.work[10]
+    for s in range(k):
+        _gap, dinv[s] = support_normal(x, g.radius[i], ctx.sups[s], g.pos, g.radius, prm.length,
+                                       prm.width, nrm, s)
+    grain_force(i, x, v, t, ctx.nwc, g, ctx.flow, prm, scr, force)
+    mn = normal_mass(i, g.vol, prm)
+    mt = tangential_mass(g.vol[i], k, nrm, prm.rho_s, prm.cm_rho_f, prm.noslip)
+    return constrained_accel(force, v, nrm, dinv, k, mn, mt, acc, lam)

@@ -1,0 +1,311 @@
+"""One moving grain through one step: the event loop (docs/engine.md,
+"Events inside a step").
+
+The step of a moving grain is a sequence of legs. Each leg integrates the
+grain on fixed supports by RK4 (:mod:`~bedsim.core.step.integrate`), finds
+where a support lets go and the first new contact on the way
+(:mod:`~bedsim.core.step.events`), and handles whichever comes first
+(:mod:`~bedsim.core.step.impacts`); the next leg starts there. A grain that
+cannot be advanced consistently (a jam) stays where the step began, stopped.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bedsim.core.contacts import MAX_CONTACTS
+from bedsim.core.geometry import surface_gap
+from bedsim.core.jit import cycles, jit
+from bedsim.core.motion import support_normal
+from bedsim.core.records import Motion
+from bedsim.core.state import FLOOR, NONE, RESTING
+from bedsim.core.step.buffers import STEP_CONTACTS
+from bedsim.core.step.diagnostics import (
+    PHASE_COLLIDE,
+    PHASE_IMPACT,
+    PHASE_INTEGRATE,
+    PHASE_SETTLE,
+    PHASE_SUPPORTS,
+    PHASE_WAKE,
+    STAT_AMBIGUOUS,
+    STAT_DEGENERATE,
+    STAT_EVENT_CAP,
+    STAT_JAMS,
+    STAT_LOSSES,
+    STAT_MOVING_STEPS,
+)
+from bedsim.core.step.events import deepens_overlap, earliest_collision, exact_contact, locate_loss
+from bedsim.core.step.forces import grain_force
+from bedsim.core.step.impacts import JAMMED, MAX_PARTNERS, REBOUND, REFUSED, RESTS, impact
+from bedsim.core.step.integrate import onto_supports, rk4, settle_on_supports
+from bedsim.core.step.invalidate import TOUCH_TOL_SCALE, invalidate_around, invalidate_wake
+from bedsim.core.step.rest import come_to_rest, try_rest
+from bedsim.core.step.supports import holds_value, resting_contacts, select_supports
+from bedsim.core.wake import wake_candidates
+
+MAX_EVENTS = 12
+"""Events (contact changes, collisions) one grain may have in one step; a
+grain that reaches it (a jam) stays where the step began, its velocity
+zeroed (``STAT_EVENT_CAP`` counts these)."""
+
+
+@jit
+def wrap_and_count(i, x_start, g, prm, crossing):
+    """Keep x in [0, L): count the grain's volume through x = L (+) or back
+    (-) in ``crossing[0]`` [m3]; track the unwrapped x in ``g.xu``."""
+    pos = g.pos
+    g.xu[i] += pos[i, 0] - x_start
+    if pos[i, 0] >= prm.length:
+        pos[i, 0] -= prm.length
+        crossing[0] += g.vol[i]
+    elif pos[i, 0] < 0.0:
+        pos[i, 0] += prm.length
+        crossing[0] -= g.vol[i]
+    if pos[i, 1] >= prm.width:
+        pos[i, 1] -= prm.width
+    elif pos[i, 1] < 0.0:
+        pos[i, 1] += prm.width
+
+
+@jit
+def stop_in_place(i, cause, t, w):
+    """A jammed grain stays where the step began, stopped: at rest there if
+    its contacts hold it, else moving at zero speed (a contact of its
+    resting neighbours from now on, so their verdicts are dropped). Counts
+    the jam in ``stats[cause]`` (``STAT_JAMS`` or ``STAT_EVENT_CAP``)."""
+    g = w.grains
+    w.ledger.stats[cause] += 1
+    for q in range(3):
+        g.vel[i, q] = 0.0
+    if not try_rest(i, t, g, w.verdicts, w.grid, w.flow, w.prm, w.slack, w.scr, w.ledger.stats):
+        invalidate_around(g.pos[i], g.radius[i], g, w.grid, w.prm, w.slack, w.verdicts.valid,
+                          w.scr.cand)
+
+
+@jit
+def refresh_wake_list(i, x0, margin, nwc, wc_x, wc_margin, w):
+    """The wake candidates of moving grain ``i`` at ``x0`` for a leg whose
+    motion stays within ``margin`` [m]. The list of an earlier leg of this
+    step (made at ``wc_x`` with margin ``wc_margin``; negative: none) serves
+    while its box holds this leg's (other grains keep their places and
+    states while this one moves). Returns ``(nwc, wc_margin)``."""
+    prm = w.prm
+    if not (prm.drag_on and prm.wake_on):
+        return nwc, wc_margin
+    moved = math.sqrt((x0[0] - wc_x[0]) ** 2 + (x0[1] - wc_x[1]) ** 2
+                      + (x0[2] - wc_x[2]) ** 2) if wc_margin >= 0.0 else 0.0
+    if wc_margin < 0.0 or moved + margin > wc_margin:
+        nwc = wake_candidates(i, x0, w.grains.radius[i], margin, w.grains, w.grid, prm,
+                              w.scr.cand, w.scr.wc)
+        wc_margin = margin
+        for q in range(3):
+            wc_x[q] = x0[q]
+        if nwc < 0:
+            nwc = 0
+            wc_margin = -1.0
+    return nwc, wc_margin
+
+
+@jit
+def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, w):
+    """Choose the supports of moving grain ``i`` at (x0, v0) afresh among
+    its resting contacts and the moving grains it hit in this step
+    (``partners``), and project it onto them. ``forced`` (a grain or
+    ``NONE``) must be among them. Returns their number, or -1 for a jam
+    (the forced contact cannot carry it either)."""
+    g, prm, scr = w.grains, w.prm, w.scr
+    r = g.radius[i]
+    kt = resting_contacts(i, x0, r, g, w.grid, prm, w.slack, scr)
+    if kt < 0:
+        kt = 0
+    # moving grains hit in this step may carry the grain like supports
+    # for the rest of it (they stand still while this grain moves), so
+    # the grains slide along each other instead of interpenetrating
+    for p in range(n_partners):
+        j = partners[p]
+        # a grain just hit is touching even if the located contact
+        # left a gap a little over the tolerance (slow approach)
+        if (not holds_value(scr.idx, kt, j) and kt < STEP_CONTACTS
+                and surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
+                < TOUCH_TOL_SCALE * prm.tol):
+            support_normal(x0, r, j, g.pos, g.radius, prm.length, prm.width, scr.nrm, kt)
+            scr.idx[kt] = j
+            scr.dinv[kt] = 1.0 / (r + g.radius[j])
+            kt += 1
+    force = np.empty(3)
+    grain_force(i, x0, v0, tt, nwc, g, w.flow, prm, scr, force)
+    must = -1
+    for q in range(kt):
+        if forced != NONE and scr.idx[q] == forced:
+            must = q
+    best = np.empty(2, dtype=np.int64)
+    n, amb = select_supports(i, force, v0, kt, g.vol, prm, scr, best, must)
+    if amb:
+        w.ledger.stats[STAT_AMBIGUOUS] += 1
+        if must >= 0:
+            return -1
+    for s in range(n):
+        sups[s] = scr.idx[best[s]]
+    onto_supports(i, x0, v0, sups, n, g, prm, scr.nrm)
+    return n
+
+
+@jit
+def finish_step(i, t, x_start, x0, v0, sups, k, w):
+    """Moving grain ``i`` ends its step at (x0, v0) on supports ``sups``:
+    written back, wrapped into the box, at rest if slow and held, and the
+    cached verdicts around it dropped."""
+    g, prm = w.grains, w.prm
+    for q in range(3):
+        g.pos[i, q] = x0[q]
+        g.vel[i, q] = v0[q]
+    for s in range(2):
+        g.sup[i, s] = sups[s] if s < k else NONE
+    g.state[i] = 1 + k
+    wrap_and_count(i, x_start, g, prm, w.ledger.crossing)
+    vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
+    if vmag < prm.rest_speed and try_rest(i, t + prm.dt, g, w.verdicts, w.grid, w.flow, prm,
+                                          w.slack, w.scr, w.ledger.stats):
+        return
+    if vmag < prm.rest_speed:
+        # slow grains can carry resting neighbours (resting_contacts)
+        invalidate_around(g.pos[i], g.radius[i], g, w.grid, prm, w.slack, w.verdicts.valid,
+                          w.scr.cand)
+    invalidate_wake(i, g, w.grid, w.flow.zeta, prm, w.slack, w.verdicts, w.scr.cand)
+
+
+@jit
+def advance(i, t, w):
+    """Advance moving grain ``i`` from ``t`` [s] over one step, handling every
+    event inside it in time order."""
+    g, prm, scr, stats = w.grains, w.prm, w.scr, w.ledger.stats
+    r = g.radius[i]
+    x0 = g.pos[i].copy()
+    v0 = g.vel[i].copy()
+    x_start = x0[0]
+    vstart = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
+    x1, v1, xs, vs = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    lam = np.empty(MAX_CONTACTS)
+    sups = np.empty(2, dtype=np.int64)
+    k = g.state[i] - 1
+    need_select = False
+    for s in range(k):
+        sups[s] = g.sup[i, s]
+        if sups[s] != FLOOR and g.state[sups[s]] < RESTING and not g.fixed[sups[s]]:
+            need_select = True  # a support started moving
+    h = prm.dt
+    tt = t
+    partners = np.empty(MAX_PARTNERS, dtype=np.int64)
+    n_partners = 0
+    last_zero = NONE
+    forced = NONE
+    zero_loss = False  # the last leg lost a support at its start
+    stats[STAT_MOVING_STEPS] += 1
+    c0 = cycles()
+    if vstart < prm.rest_speed:
+        # a slow grain is a contact of its resting neighbours where it starts
+        invalidate_around(x0, r, g, w.grid, prm, w.slack, w.verdicts.valid, scr.cand)
+    stats[PHASE_SETTLE] += cycles() - c0
+    gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
+    nwc = 0
+    wc_x = np.empty(3)
+    wc_margin = -1.0  # no candidate list yet
+    for _ev in range(MAX_EVENTS):
+        vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
+        c0 = cycles()
+        nwc, wc_margin = refresh_wake_list(i, x0, vmag * h + 10.0 * gmag * h * h + w.slack,
+                                           nwc, wc_x, wc_margin, w)
+        c1 = cycles()
+        stats[PHASE_WAKE] += c1 - c0
+        if need_select:
+            k = reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, w)
+            if k < 0:
+                stop_in_place(i, STAT_JAMS, t, w)
+                return
+            need_select = False
+        c0 = cycles()
+        stats[PHASE_SUPPORTS] += c0 - c1
+        ctx = Motion(i, sups, k, nwc, g, w.flow, prm, scr)
+        if not rk4(x0, v0, tt, h, ctx, x1, v1, lam):
+            # collinear supports: keep the one that pushes more and go on
+            stats[STAT_DEGENERATE] += 1
+            need_select = True
+            continue
+        lmin = settle_on_supports(x1, v1, tt + h, ctx, lam)
+        s_loss = h
+        if k > 0 and lmin < 0.0:
+            s_loss = locate_loss(x0, v0, tt, h, lmin, ctx, xs, vs, x1, v1, lam)
+        c1 = cycles()
+        stats[PHASE_INTEGRATE] += c1 - c0
+        s_col, j_col = earliest_collision(x0, v0, s_loss, x1, v1, ctx, w.grid, w.slack, xs)
+        c2 = cycles()
+        stats[PHASE_COLLIDE] += c2 - c1
+        if s_col <= s_loss and j_col != NONE:
+            zero_loss = False
+            if s_col == 0.0 and j_col == last_zero and (forced == j_col
+                                                        or vstart >= prm.rest_speed):
+                # the same contact blocks the motion again at once (for a slow
+                # grain: even as a support): no motion is left (a jam)
+                stop_in_place(i, STAT_JAMS, t, w)
+                return
+            if s_col == 0.0 and j_col == last_zero and vstart < prm.rest_speed:
+                forced = j_col  # a slow grain: the next supports must hold it
+            last_zero = j_col if s_col == 0.0 else NONE
+            if s_col > 0.0:
+                s_col = exact_contact(j_col, x0, v0, tt, s_col, ctx, xs, vs, x1, v1, lam)
+            else:
+                x1[:] = x0
+                v1[:] = v0
+            h -= s_col
+            tt += s_col
+            x0[:] = x1
+            v0[:] = v1
+            outcome, n_partners, kt = impact(i, j_col, tt, x0, v0, sups, k, nwc, partners,
+                                             n_partners, w)
+            if outcome == REFUSED:
+                return  # nothing was written back: the grain stays as it was
+            if outcome == JAMMED:
+                stop_in_place(i, STAT_JAMS, t, w)
+                return
+            if outcome == RESTS:
+                g.pos[i, :] = x0
+                wrap_and_count(i, x_start, g, prm, w.ledger.crossing)
+                come_to_rest(i, kt, g, w.verdicts, w.grid, w.flow, prm, w.slack, scr, stats)
+                return
+            need_select = need_select or outcome != REBOUND
+            stats[PHASE_IMPACT] += cycles() - c2
+            if h <= 0.0:
+                break
+            continue
+        if s_loss == 0.0 and zero_loss:
+            # the supports chosen afresh let go at once again: no set carries
+            # it (an ambiguous choice), a jam
+            stop_in_place(i, STAT_JAMS, t, w)
+            return
+        zero_loss = s_loss == 0.0
+        x0[:] = x1
+        v0[:] = v1
+        if s_loss < h:
+            stats[STAT_LOSSES] += 1
+            h -= s_loss
+            tt += s_loss
+            need_select = True
+            continue
+        h = 0.0
+        break
+    if h > 0.0:
+        # A jam (a cluster of grains pressing on each other in one step):
+        # the grain stays where the step began, at rest relative to it, and
+        # its supports are chosen afresh next step. Where it began it
+        # overlapped nothing, and every grain that moved since checked it.
+        stop_in_place(i, STAT_EVENT_CAP, t, w)
+        return
+    c0 = cycles()
+    if deepens_overlap(i, x0, g.pos[i], g, w.grid, prm, w.slack, scr.cand):
+        # a jam as above: where the step began it overlapped nothing new
+        stop_in_place(i, STAT_JAMS, t, w)
+    else:
+        finish_step(i, t, x_start, x0, v0, sups, k, w)
+    stats[PHASE_SETTLE] += cycles() - c0

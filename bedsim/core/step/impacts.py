@@ -1,0 +1,167 @@
+"""The response to an impact inside a moving grain's step (Eqs. 45-48;
+docs/engine.md, "Collisions").
+
+With a resting or fixed grain or the floor: rebound with restitution ``e``
+above the critical Stokes number in free flight, else the normal velocity is
+removed and the grain rolls on (a rolling grain always impacts damped).
+Between moving grains: ``binary`` (momentum-conserving, the same law with
+the reduced mass) or ``refuse`` (the paper's rule: the step is reverted).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bedsim.core.collisions import binary_impact, impact_on_rest, reduced, stokes_number
+from bedsim.core.contacts import MAX_CONTACTS
+from bedsim.core.geometry import surface_gap
+from bedsim.core.jit import jit
+from bedsim.core.motion import remove_normal_velocity, support_normal
+from bedsim.core.state import FLOOR, RESTING
+from bedsim.core.step.diagnostics import STAT_BINARY, STAT_DAMPED, STAT_REBOUNDS, STAT_REFUSED
+from bedsim.core.step.events import deepens_overlap
+from bedsim.core.step.forces import grain_force, normal_mass
+from bedsim.core.step.invalidate import invalidate_around
+from bedsim.core.step.rest import load_is_balanced
+from bedsim.core.step.supports import holds_value, resting_contacts
+
+MAX_PARTNERS = 4
+"""Grains hit in one step that may carry the grain like supports."""
+
+# What an impact leaves the event loop to do:
+REBOUND = 0    # go on with the same supports
+RESELECT = 1   # choose the supports afresh
+RESTS = 2      # the grain comes to rest at its contact state (contacts in scr)
+JAMMED = 3     # a jam: the grain stops where the step began
+REFUSED = 4    # the paper's rule: the step is refused, the grain stays as it was
+
+
+@jit
+def push_out(x, r, overlap, n_c, sups, k, g, prm):
+    """Move a grain at ``x`` that overlaps a new contact (normal ``n_c``) by
+    ``overlap`` [m] out of it, along the part of ``n_c`` tangent to its ``k``
+    supports, so it stays on them (to second order in the overlap). The
+    overlap is that of the exact state at the located instant, which the
+    located dense-output point misses by O(dt^4)."""
+    ns = np.empty((2, 3))
+    for s in range(k):
+        support_normal(x, r, sups[s], g.pos, g.radius, prm.length, prm.width, ns, s)
+    d = n_c.copy()
+    remove_normal_velocity(d, ns, k)
+    dn = d[0] * n_c[0] + d[1] * n_c[1] + d[2] * n_c[2]
+    if dn < 0.1:
+        # the new contact's normal lies (nearly) among the supports' normals
+        for q in range(3):
+            d[q] = n_c[q]
+        dn = 1.0
+    for q in range(3):
+        x[q] += overlap / dn * d[q]
+
+
+@jit
+def add_partner(j, partners, n_partners):
+    """Remember grain ``j`` among the step's partners; returns their number."""
+    if n_partners < MAX_PARTNERS and not holds_value(partners, n_partners, j):
+        partners[n_partners] = j
+        n_partners += 1
+    return n_partners
+
+
+@jit
+def _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w):
+    """Impact of moving grain ``i`` on resting or fixed grain ``j`` or the
+    floor. Returns ``(outcome, n_partners, contacts)``."""
+    g, prm, scr, stats = w.grains, w.prm, w.scr, w.ledger.stats
+    r = g.radius[i]
+    vn = -(v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2])
+    st = stokes_number(prm.rho_s * g.vol[i], vn, prm.mu, reduced(r, rj))
+    if k == 0 and st > prm.st_crit:
+        impact_on_rest(v0, n_c, prm.restitution)
+        stats[STAT_REBOUNDS] += 1
+        return REBOUND, n_partners, 0
+    impact_on_rest(v0, n_c, 0.0)
+    stats[STAT_DAMPED] += 1
+    if j != FLOOR:
+        n_partners = add_partner(j, partners, n_partners)
+    kt = resting_contacts(i, x0, r, g, w.grid, prm, w.slack, scr, True)
+    if k == 2 and kt >= 3:
+        force = np.empty(3)
+        lam = np.empty(MAX_CONTACTS)
+        grain_force(i, x0, np.zeros(3), tt, nwc, g, w.flow, prm, scr, force)
+        if load_is_balanced(force, scr.nrm, kt, lam):
+            if deepens_overlap(i, x0, g.pos[i], g, w.grid, prm, w.slack, scr.cand):
+                return JAMMED, n_partners, kt
+            return RESTS, n_partners, kt
+    return RESELECT, n_partners, kt
+
+
+@jit
+def _binary(i, j, v0, n_c, rj, w):
+    """Momentum-conserving impact of moving grains ``i`` (velocity ``v0``)
+    and ``j``, the same law with the reduced mass; ``j`` keeps only its
+    motion along its own supports."""
+    g, prm, stats = w.grains, w.prm, w.ledger.stats
+    vel = g.vel
+    r = g.radius[i]
+    mi = normal_mass(i, g.vol, prm)
+    mj = normal_mass(j, g.vol, prm)
+    vj = vel[j].copy()
+    vn = -((v0[0] - vj[0]) * n_c[0] + (v0[1] - vj[1]) * n_c[1] + (v0[2] - vj[2]) * n_c[2])
+    st = stokes_number(reduced(prm.rho_s * g.vol[i], prm.rho_s * g.vol[j]), vn, prm.mu,
+                       reduced(r, rj))
+    e_eff = prm.restitution if st > prm.st_crit else 0.0
+    binary_impact(v0, vj, n_c, mi, mj, e_eff)
+    # j stands still while this grain moves (sequential update):
+    # no approach toward where it is now
+    vn_i = v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2]
+    if vn_i < 0.0:
+        for q in range(3):
+            v0[q] -= vn_i * n_c[q]
+    kj = g.state[j] - 1
+    if kj > 0:
+        sj = np.empty(2, dtype=np.int64)
+        sj[0], sj[1] = g.sup[j, 0], g.sup[j, 1]
+        nj = np.empty((2, 3))
+        for s in range(kj):
+            support_normal(g.pos[j], rj, sj[s], g.pos, g.radius, prm.length, prm.width, nj, s)
+        remove_normal_velocity(vj, nj, kj)
+    slow_before = (vel[j, 0] ** 2 + vel[j, 1] ** 2 + vel[j, 2] ** 2
+                   < prm.rest_speed * prm.rest_speed)
+    for q in range(3):
+        vel[j, q] = vj[q]
+    if slow_before or (vj[0] ** 2 + vj[1] ** 2 + vj[2] ** 2 < prm.rest_speed * prm.rest_speed):
+        # j may have stopped or started carrying the resting
+        # grains it touches (resting_contacts takes slow grains)
+        invalidate_around(g.pos[j], rj, g, w.grid, prm, w.slack, w.verdicts.valid, w.scr.cand)
+    stats[STAT_BINARY] += 1
+
+
+@jit
+def impact(i, j, tt, x0, v0, sups, k, nwc, partners, n_partners, w):
+    """Grain ``i``, at its contact state (x0, v0) [m, m/s] at time ``tt`` [s]
+    on its ``k`` supports, has met grain ``j`` (or the floor): set it just
+    in contact ("the position is adjusted so that the particles are just in
+    contact") and apply the impact. Returns ``(outcome, n_partners, kt)``:
+    one of ``REBOUND``, ``RESELECT``, ``RESTS`` (``kt`` contacts in
+    ``w.scr``), ``JAMMED``, ``REFUSED``."""
+    g, prm, scr = w.grains, w.prm, w.scr
+    r = g.radius[i]
+    nrm = scr.nrm
+    # the normal at contact, from j toward i
+    if j == FLOOR:
+        nrm[0, 0], nrm[0, 1], nrm[0, 2] = 0.0, 0.0, 1.0
+        rj = np.inf
+    else:
+        support_normal(x0, r, j, g.pos, g.radius, prm.length, prm.width, nrm, 0)
+        rj = g.radius[j]
+    n_c = nrm[0].copy()
+    overlap = -surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
+    if overlap > 0.0:
+        push_out(x0, r, overlap, n_c, sups, k, g, prm)
+    if j == FLOOR or g.state[j] >= RESTING or g.fixed[j]:
+        return _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w)
+    if not prm.binary:
+        w.ledger.stats[STAT_REFUSED] += 1
+        return REFUSED, n_partners, 0
+    _binary(i, j, v0, n_c, rj, w)
+    return RESELECT, add_partner(j, partners, n_partners), 0

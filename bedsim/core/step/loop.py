@@ -1,0 +1,129 @@
+"""The step loop: every grain through each step, in index order (the paper's
+algorithm, Fig. 6), and the classification of the grains at t = 0.
+
+Grains are visited in index order and each is advanced over ``dt`` with the
+others where they are (those visited earlier already at ``t + dt``). A
+resting grain is looked at (:func:`bedsim.core.step.rest.rest_step`); one
+that starts to move, and every moving grain, is advanced by the event loop
+of :func:`bedsim.core.step.grain.advance`. ``engine.direct: true``
+re-evaluates every resting grain at every step instead of trusting cached
+verdicts.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bedsim.core.contacts import is_locked
+from bedsim.core.jit import cycles, jit
+from bedsim.core.neighbours import fill
+from bedsim.core.records import World
+from bedsim.core.state import FREE, LOCKED, NONE, RESTING, STALE
+from bedsim.core.step.buffers import make_scratch
+from bedsim.core.step.diagnostics import PHASE_GRID, PHASE_MOVING, PHASE_REST, STAT_STEPS
+from bedsim.core.step.forces import grain_force, local_velocity
+from bedsim.core.step.grain import advance
+from bedsim.core.step.rest import begin_motion, evaluate_rest, rest_step
+from bedsim.core.step.supports import resting_contacts, select_supports, set_supports
+from bedsim.core.wake import wake_candidates
+
+OK, GRID_OVERFLOW = 0, 1
+"""Return codes of the loop: done, or a grain rose above the cell grid
+(the driver regrows it and goes on)."""
+
+
+@jit
+def step_slack(g, prm):
+    """How far [m] any grain can move in one step (for stale cell lists)."""
+    vmax = 0.0
+    vel = g.vel
+    for i in range(g.state.shape[0]):
+        if g.state[i] < RESTING and not g.fixed[i]:
+            v = vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2
+            if v > vmax:
+                vmax = v
+    gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
+    return 3.0 * math.sqrt(vmax) * prm.dt + 20.0 * gmag * prm.dt * prm.dt + prm.tol
+
+
+@jit
+def step_grain(i, t, w):
+    """Grain ``i`` through the step that begins at ``t`` [s]."""
+    stats = w.ledger.stats
+    if w.grains.state[i] >= RESTING:
+        c0 = cycles()
+        starts = rest_step(i, t, w.grains, w.verdicts, w.grid, w.flow, w.prm, w.slack, w.scr,
+                           stats, w.step)
+        stats[PHASE_REST] += cycles() - c0
+        if not starts:
+            return
+    c0 = cycles()
+    advance(i, t, w)
+    stats[PHASE_MOVING] += cycles() - c0
+
+
+@jit
+def run_steps(nsteps, step0, g, ver, grid, flow, prm, led):
+    """Advance ``nsteps`` steps from step number ``step0`` (t = step0 dt).
+    Returns ``(steps_done, code)``; code ``GRID_OVERFLOW`` asks the driver
+    for a taller cell grid before going on."""
+    scr = make_scratch(flow.zeta.shape[0])
+    n = g.pos.shape[0]
+    for s in range(nsteps):
+        t = (step0 + s) * prm.dt
+        c0 = cycles()
+        if fill(g.pos, n, grid.head, grid.nxt, grid.dims, grid.sizes) >= 0:
+            return s, GRID_OVERFLOW
+        w = World(g, ver, grid, flow, prm, scr, led, step_slack(g, prm), step0 + s)
+        led.stats[PHASE_GRID] += cycles() - c0
+        for i in range(n):
+            if g.fixed[i]:
+                continue
+            step_grain(i, t, w)
+        led.stats[STAT_STEPS] += 1
+    return nsteps, OK
+
+
+@jit
+def classify_initial(t, g, ver, grid, flow, prm, led, step):
+    """States at t = 0 without moving anything: grains with a velocity are
+    moving (on the supports they touch), the rest are tested as resting
+    grains (and start moving if their contacts cannot hold them)."""
+    scr = make_scratch(flow.zeta.shape[0])
+    stats = led.stats
+    n = g.pos.shape[0]
+    vel = g.vel
+    for i in range(n):
+        g.sup[i, 0] = NONE
+        g.sup[i, 1] = NONE
+        moving = vel[i, 0] != 0.0 or vel[i, 1] != 0.0 or vel[i, 2] != 0.0
+        g.state[i] = FREE if (moving and not g.fixed[i]) else RESTING
+        ver.valid[i] = STALE
+    if fill(g.pos, n, grid.head, grid.nxt, grid.dims, grid.sizes) >= 0:
+        return GRID_OVERFLOW
+    slack = prm.tol
+    force = np.empty(3)
+    best = np.empty(2, dtype=np.int64)
+    for i in range(n):
+        if g.fixed[i]:
+            kt = resting_contacts(i, g.pos[i], g.radius[i], g, grid, prm, slack, scr)
+            g.state[i] = LOCKED if is_locked(scr.nrm, max(kt, 0)) else RESTING
+            continue
+        if g.state[i] >= RESTING:
+            holds, kt = evaluate_rest(i, t, g, ver, grid, flow, prm, slack, scr, stats, step)
+            if not holds and kt >= 0:
+                u = local_velocity(g.pos[i], t, flow.useries, prm)
+                begin_motion(i, u, kt, g, ver, grid, flow, prm, slack, scr, stats)
+            continue
+        kt = resting_contacts(i, g.pos[i], g.radius[i], g, grid, prm, slack, scr)
+        kt = max(kt, 0)
+        nwc = 0
+        if prm.drag_on and prm.wake_on:
+            nwc = max(0, wake_candidates(i, g.pos[i], g.radius[i], slack, g, grid, prm, scr.cand,
+                                         scr.wc))
+        grain_force(i, g.pos[i], vel[i], t, nwc, g, flow, prm, scr, force)
+        nsel, _amb = select_supports(i, force, vel[i], kt, g.vol, prm, scr, best)
+        set_supports(i, g, scr.idx, best, nsel)
+    return OK

@@ -1,0 +1,260 @@
+"""The simulation: the engine's state, the clock, the schedules and the
+compiled loop.
+
+``Simulation`` owns the records of every grain (:mod:`bedsim.core.records`),
+the forcing, the parameters and the clock. It advances the compiled loop in
+chunks that end exactly on output frames and flux-bin edges (steps are
+integers, so schedules never drift), and hands control back to Python only
+there. ``bedsim run``, the benchmarks and the dynamic bed builder all drive
+the engine through it.
+
+Run loop (:meth:`Simulation.run`)::
+
+    classify states at t = 0
+    while t < duration:
+        steps = until the next output frame or flux-bin edge
+        run_steps(steps)            # compiled: every grain, in index order, per step
+        at a bin edge: flux = net volume through x = L / (W * bin)
+        at an output frame: the caller takes the frame (hiding sampled)
+        every flush_frames frames: the caller flushes
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bedsim.core.contacts import count_contacts, recount_contacts
+from bedsim.core.drag import slice_areas
+from bedsim.core.forcing import Forcing
+from bedsim.core.neighbours import allocate, cell_size, fill
+from bedsim.core.params import make_params
+from bedsim.core.records import Flow, GrainArrays, Grains, Grid, Ledger, Verdicts
+from bedsim.core.state import NONE, RESTING, STALE
+from bedsim.core.step import diagnostics, loop
+from bedsim.core.step.buffers import STEP_CONTACTS
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A run's schedule in whole steps: ``total`` steps, a frame every
+    ``frame_every`` steps, a flux bin every ``bin_every`` steps, a flush
+    every ``flush_frames`` frames."""
+
+    total: int
+    frame_every: int
+    bin_every: int
+    flush_frames: int
+
+    @classmethod
+    def of(cls, case) -> Schedule:
+        """The schedule of a validated case (``time``, ``flux.bin``,
+        ``output.flush_frames``)."""
+        dt = case.time.dt
+        return cls(total=int(round(case.time.duration / dt)),
+                   frame_every=max(1, int(round(case.time.output_interval / dt))),
+                   bin_every=max(1, int(round(case.flux.bin / dt))),
+                   flush_frames=int(case.output.flush_frames))
+
+
+class Simulation:
+    """Grains, forcing and clock of one run.
+
+    Parameters
+    ----------
+    case : validated case
+    grains : :class:`bedsim.core.records.Grains`
+    forcing : :class:`bedsim.core.forcing.Forcing`
+    d50 : float, median diameter by volume [m] (sets the wake search and tau*)
+
+    The arrays of :attr:`grains` and :attr:`verdicts` are also attributes
+    (``pos``, ``vel``, ``state``, ...), the same objects.
+    """
+
+    def __init__(self, case, grains: Grains, forcing: Forcing, d50: float):
+        n = len(grains.diameter)
+        self.case = case
+        self.forcing = forcing
+        self.d50 = float(d50)
+        pos = np.ascontiguousarray(grains.pos, dtype=np.float64).copy()
+        pos[:, 0] %= case.domain.length
+        pos[:, 1] %= case.domain.width
+        radius = np.ascontiguousarray(grains.diameter, dtype=np.float64) / 2.0
+        self.grains = GrainArrays(
+            pos=pos,
+            vel=np.ascontiguousarray(grains.vel, dtype=np.float64).copy(),
+            radius=radius,
+            vol=4.0 / 3.0 * np.pi * radius**3,
+            state=np.full(n, RESTING, dtype=np.int8),
+            fixed=np.ascontiguousarray(grains.fixed, dtype=np.bool_),
+            sup=np.full((n, 2), NONE, dtype=np.int64),
+            xu=pos[:, 0].copy(),
+        )
+        self.prm = make_params(case, d50=self.d50, r_max=float(radius.max()), forcing=forcing)
+        area, zeta = slice_areas(case.wake.slices)
+        self.flow = Flow(useries=forcing.u, zeta=zeta, area=area)
+        ns = len(zeta)
+        self.verdicts = Verdicts(
+            valid=np.full(n, STALE, dtype=np.int8),
+            u_lo=np.zeros(n),
+            u_hi=np.zeros(n),
+            makers=np.full((n, ns), -1, dtype=np.int64),
+            ratios=np.full((n, ns), np.inf),
+            # when each resting grain was last looked at, and its contacts then
+            looked=np.full((n, 2 + STEP_CONTACTS), -10, dtype=np.int64),
+        )
+        # event counters, then phase cycles
+        self.ledger = Ledger(crossing=np.zeros(1),
+                             stats=np.zeros(diagnostics.N_COUNTERS, dtype=np.int64))
+        self.ur2_sum = np.zeros(n)
+        self.u02_sum = np.zeros(n)
+        self.hiding_samples = 0
+        # positions and contact counts at the last contact count
+        self._contacts_memory = None
+        # positions, static flags and wholly buried grains at the last hiding sample
+        self._hiding_memory = (np.zeros((n, 3)), np.zeros(n, dtype=np.bool_),
+                               np.zeros(n, dtype=np.bool_))
+        self.step = 0
+        self._cell = cell_size(grains.diameter)
+        self._grid(float(pos[:, 2].max()))
+
+    # -- the arrays, by name ---------------------------------------------------
+    pos = property(lambda self: self.grains.pos, doc="(N, 3) centres [m]")
+    vel = property(lambda self: self.grains.vel, doc="(N, 3) velocities [m/s]")
+    radius = property(lambda self: self.grains.radius, doc="(N,) radii [m]")
+    vol = property(lambda self: self.grains.vol, doc="(N,) volumes [m3]")
+    state = property(lambda self: self.grains.state, doc="(N,) int8 states 1..5")
+    fixed = property(lambda self: self.grains.fixed, doc="(N,) bool: never moves")
+    sup = property(lambda self: self.grains.sup, doc="(N, 2) supports of moving grains")
+    xu = property(lambda self: self.grains.xu, doc="(N,) unwrapped x [m]")
+    valid = property(lambda self: self.verdicts.valid, doc="(N,) int8 cache kinds")
+    stats = property(lambda self: self.ledger.stats, doc="event and phase counters")
+    zeta = property(lambda self: self.flow.zeta, doc="(ns,) slice heights / r")
+    area = property(lambda self: self.flow.area, doc="(ns,) slice areas / r^2")
+
+    # -- clock -------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return self.prm.dt
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.step * self.prm.dt
+
+    # -- state ---------------------------------------------------------------
+    def _grid(self, top):
+        self.cells = allocate(self.case.domain.length, self.case.domain.width, self._cell,
+                              2.0 * top + 4.0 * self._cell, len(self.radius))
+        c = self.cells
+        self.grid = Grid(head=c.head, nxt=c.nxt, dims=c.dims, sizes=c.sizes)
+
+    def filled_grid(self):
+        """The cell list filled with the current positions (regrown if a
+        grain lies above it), for searches outside the engine's loop."""
+        n = len(self.radius)
+        g = self.grid
+        if fill(self.pos, n, g.head, g.nxt, g.dims, g.sizes) >= 0:
+            self._grid(float(self.pos[:, 2].max()))
+            g = self.grid
+            fill(self.pos, n, g.head, g.nxt, g.dims, g.sizes)
+        return g
+
+    def classify(self):
+        """States at the current time, nothing moved (frame 0)."""
+        while True:
+            code = loop.classify_initial(self.time, self.grains, self.verdicts, self.grid,
+                                         self.flow, self.prm, self.ledger, self.step)
+            if code == loop.OK:
+                return
+            self._grid(float(self.pos[:, 2].max()))
+
+    def advance(self, nsteps: int):
+        """Advance ``nsteps`` steps (regrowing the cell grid when grains rise)."""
+        left = int(nsteps)
+        while left > 0:
+            done, code = loop.run_steps(left, self.step, self.grains, self.verdicts, self.grid,
+                                        self.flow, self.prm, self.ledger)
+            self.step += done
+            left -= done
+            if code == loop.GRID_OVERFLOW:
+                self._grid(float(self.pos[:, 2].max()))
+
+    def run(self, schedule: Schedule, *, on_frame=None, on_bin=None, on_flush=None,
+            progress=None, frames_taken=1):
+        """Advance to ``schedule.total`` steps from the current step, stopping
+        at every output frame and flux-bin edge: ``on_bin(t_end, q)`` with the
+        net volume flux ``q`` [m2/s] through x = L over the bin (a partial
+        last bin over its own length), ``on_frame()`` at every frame (after
+        the bin that ends there), ``on_flush()`` once ``schedule.flush_frames``
+        frames are waiting and at the end, ``progress(step, total)`` after
+        each chunk. The caller has taken ``frames_taken`` frames not yet
+        flushed (frame 0, by default)."""
+        total, every, per_bin = schedule.total, schedule.frame_every, schedule.bin_every
+        width = self.case.domain.width
+        frames = frames_taken
+        while self.step < total:
+            nxt = min(total, (self.step // every + 1) * every,
+                      (self.step // per_bin + 1) * per_bin)
+            self.advance(nxt - self.step)
+            if self.step % per_bin == 0 or self.step == total:
+                steps_in_bin = self.step - ((self.step - 1) // per_bin) * per_bin
+                q = self.take_crossing() / (width * steps_in_bin * self.dt)
+                if on_bin is not None:
+                    on_bin(self.time, q)
+            if self.step % every == 0 or self.step == total:
+                frames += 1
+                if on_frame is not None:
+                    on_frame()
+            if progress is not None:
+                progress(self.step, total)
+            if on_flush is not None and frames >= schedule.flush_frames:
+                on_flush()
+                frames = 0
+        if on_flush is not None:
+            on_flush()
+
+    def take_crossing(self) -> float:
+        """Net volume [m3] through x = L since the last call."""
+        v = float(self.ledger.crossing[0])
+        self.ledger.crossing[0] = 0.0
+        return v
+
+    def contacts_now(self):
+        """Contacts of every grain now (int8, floor counted), recounted only
+        around the grains that moved since the last call."""
+        n = len(self.radius)
+        g = self.filled_grid()
+        args = (self.radius, n, g.head, g.nxt, g.dims, g.sizes, float(self.radius.max()),
+                self.case.collisions.tolerance)
+        if self._contacts_memory is None:
+            out = np.zeros(n, dtype=np.int64)
+            count_contacts(self.pos, *args, out)
+        else:
+            old, out = self._contacts_memory
+            recount_contacts(self.pos, old, *args, out)
+        self._contacts_memory = (self.pos.copy(), out)
+        return out.astype(np.int8)
+
+    def sample_hiding(self):
+        """Add ``U_r^2`` and ``U_0^2`` of every grain at the current time to
+        the per-grain sums (the paper's hiding measure, Fig. 10)."""
+        diagnostics.sample_hiding(self.time, self.grains, self.grid, self.flow, self.prm,
+                                  self.ur2_sum, self.u02_sum, *self._hiding_memory)
+        self.hiding_samples += 1
+
+    def hiding_ratio(self):
+        """Time-mean ``(U_r / U_0)^2`` per grain (NaN where ``U_0`` was 0)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.u02_sum > 0, self.ur2_sum / self.u02_sum, np.nan)
+
+    def stats_dict(self):
+        """The engine's event counters by name (deterministic)."""
+        return {name: int(self.stats[k]) for k, name in enumerate(diagnostics.STAT_NAMES)}
+
+    def phase_cycles(self):
+        """CPU cycles spent in each phase of the step, by name (machine-
+        dependent: for benchmark reports, never for output files)."""
+        return {name: int(self.stats[diagnostics.N_STATS + k])
+                for k, name in enumerate(diagnostics.PHASE_NAMES)}

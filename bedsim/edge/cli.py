@@ -1,0 +1,229 @@
+"""The ``bedsim`` command line: parses, validates at the edge, dispatches.
+
+Exit status: 0 success; 2 bad usage, bad case file or bad input file (a
+short message on stderr, no traceback, no output file); 1 anything else.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from bedsim.core.state import LOCKED
+from bedsim.edge.errors import InputError
+
+EXIT_INPUT = 2
+
+_set_option = click.option(
+    "--set", "sets", multiple=True, metavar="KEY=VALUE",
+    help="Override a case-file key (YAML-typed value); may be repeated.")
+_quiet_option = click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+
+
+def _fail(err: InputError):
+    click.echo(f"bedsim: error: {err}", err=True)
+    sys.exit(EXIT_INPUT)
+
+
+def _output_path(path: str, option: str = "-o") -> Path:
+    out = Path(path)
+    if not out.parent.is_dir():
+        raise InputError(option, None, f"folder '{out.parent}' does not exist")
+    return out
+
+
+def _progress(label: str, quiet: bool, unit: str = "grain", dt: float | None = None):
+    """A tqdm progress callback on stderr, only when stderr is a terminal.
+    With ``dt`` [s] the bar counts steps and shows the simulated time (tqdm
+    adds the rate and the ETA)."""
+    if quiet or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=None, desc=label, unit=unit, file=sys.stderr, leave=False)
+
+    def update(done, total):
+        bar.total = total
+        bar.n = done
+        if dt is not None:
+            bar.set_postfix_str(f"t={done * dt:.3f}/{total * dt:.3f} s", refresh=False)
+        bar.refresh()
+
+    return update, bar.close
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="bedsim")
+def main():
+    """bedsim: discrete-particle simulation of bedload transport
+    (Schmeeckle & Nelson 2003)."""
+
+
+@main.command("build-bed")
+@click.argument("case_file", metavar="CASE.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, metavar="BED.nc", help="Bed file to write.")
+@_set_option
+@_quiet_option
+def build_bed_cmd(case_file, output, sets, quiet):
+    """Build a bed by sequential deposition and write it as BED.nc."""
+    from bedsim.edge.case import load_case
+
+    try:
+        case = load_case(case_file, sets)
+        if case.scene.particles is not None:
+            raise InputError(case_file, "scene.particles",
+                             "build-bed drops grains from 'grains' and 'bed'; remove 'scene'")
+        out = _output_path(output)
+    except InputError as err:
+        _fail(err)
+    from bedsim.build.bed import build_bed
+    from bedsim.io.netcdf import write_bed
+
+    update, close = _progress("build-bed", quiet)
+    try:
+        bed = build_bed(case, progress=update)
+    finally:
+        close()
+    write_bed(out, bed, case)
+    if not quiet:
+        locked = int((bed.state == LOCKED).sum())
+        click.echo(f"{out}: {bed.count} grains, D50 {bed.d50 * 1e3:.2f} mm by volume "
+                   f"({bed.d50_number * 1e3:.2f} mm by number), "
+                   f"top {float((bed.pos[:, 2] + bed.diameter / 2).max()) * 1e3:.1f} mm, "
+                   f"{locked} locked", err=True)
+
+
+@main.command("run")
+@click.argument("case_file", metavar="CASE.yaml", type=click.Path(dir_okay=False))
+@click.option("--bed", "bed_file", metavar="BED.nc", default=None,
+              help="Start from this bed (or run) file instead of building one.")
+@click.option("-o", "--output", required=True, metavar="RUN.nc", help="Run file to write.")
+@_set_option
+@_quiet_option
+def run_cmd(case_file, bed_file, output, sets, quiet):
+    """Integrate every grain through time and write RUN.nc."""
+    from bedsim.commands.run import load_forcing
+    from bedsim.edge.case import load_case
+
+    try:
+        case = load_case(case_file, sets)
+        out = _output_path(output)
+        load_forcing(case)  # a bad series file fails here, before anything is written
+        if bed_file is not None and case.scene.particles is None:
+            from bedsim.io.netcdf import grains_from_file
+
+            grains_from_file(bed_file, case)
+    except InputError as err:
+        _fail(err)
+    from bedsim.commands.run import execute
+
+    update, close = _progress("run", quiet, unit="step", dt=case.time.dt)
+    try:
+        sim = execute(case, out, bed_path=bed_file, progress=update)
+    finally:
+        close()
+    if not quiet:
+        moving = int((sim.state <= 3).sum())
+        click.echo(f"{out}: {len(sim.radius)} grains, {sim.time:.3f} s simulated, "
+                   f"{moving} moving at the end", err=True)
+
+
+def _tool_options(section, inputs, listed_key, cli_sets, sets):
+    """The validated ``tilt`` / ``analyze`` options: from the case file when
+    the one input is YAML, else from the output files named; command-line
+    options (``cli_sets``) and ``--set`` apply on top."""
+    from bedsim.edge.case import load_tool_file, tool_options
+    from bedsim.io.netcdf import is_netcdf
+
+    if len(inputs) == 1 and not is_netcdf(inputs[0]):
+        opts = load_tool_file(inputs[0], section, list(sets) + cli_sets)
+        if getattr(opts, listed_key) is None:
+            raise InputError(inputs[0], f"{section}.{listed_key}",
+                             "required in a case file of this command (the file(s) to read)")
+        return opts
+    for path in inputs:
+        if not is_netcdf(path):
+            raise InputError(path, None, "not a NetCDF file (give one case file, or output files)")
+    value = inputs[0] if listed_key == "input" else list(inputs)
+    return tool_options(section, {section: {listed_key: value}}, source="command line",
+                        sets=list(sets) + cli_sets)
+
+
+def _option_sets(section, **given):
+    """Command-line options as ``--set`` overrides of the section's keys."""
+    return [f"{section}.{key}={value}" for key, value in given.items() if value is not None]
+
+
+@main.command("tilt-test")
+@click.argument("input_file", metavar="IN.nc|CASE.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, metavar="TILT.nc", help="Tilt file to write.")
+@click.option("--frame", type=int, default=None,
+              help="Frame of a run file (default: the last; negative counts from the end).")
+@click.option("--method", type=click.Choice(["exact", "stepping"]), default=None,
+              help="exact (closed form, default) or stepping (tilt in steps of --step-deg).")
+@click.option("--step-deg", type=float, default=None, help="Tilt step of stepping [deg].")
+@_set_option
+@_quiet_option
+def tilt_cmd(input_file, output, frame, method, step_deg, sets, quiet):
+    """Pocket friction angles of the surface grains of a bed or run file
+    (the numerical tilting board)."""
+    try:
+        opts = _tool_options("tilt", [input_file], "input",
+                             _option_sets("tilt", frame=frame, method=method, step_deg=step_deg),
+                             sets)
+        out = _output_path(output)
+        from bedsim.commands.tilt import tilt_test
+        from bedsim.edge.case import stored_cases
+
+        summary = tilt_test(opts.input, out, opts, stored_cases(opts.input))
+    except InputError as err:
+        _fail(err)
+    if not quiet:
+        click.echo(f"{out}: {summary['pocket_angle_count']} grains at the top, pocket angle "
+                   f"median {summary['pocket_angle_median']:.2f} deg, "
+                   f"mean {summary['pocket_angle_mean']:.2f} deg ({opts.method})", err=True)
+
+
+@main.command("analyze")
+@click.argument("inputs", metavar="RUN.nc [RUN.nc ...] | CASE.yaml", nargs=-1, required=True,
+                type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, metavar="OUTDIR",
+              help="Folder for summary.csv and the figures (created if missing).")
+@click.option("--tilt-before", default=None, metavar="TILT.nc",
+              help="Tilt file of the bed before the flow.")
+@click.option("--tilt-after", default=None, metavar="TILT.nc",
+              help="Tilt file of the bed after the flow.")
+@click.option("--tau-c", type=float, default=None,
+              help="Critical Shields stress of the Fernandez-Luque & van Beek curve (0.06).")
+@click.option("--bin-width", type=float, default=None, help="Width of the D/D50 bins (0.5).")
+@_set_option
+@_quiet_option
+def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets, quiet):
+    """Summary table (printed and summary.csv) and the paper's figures
+    from run and tilt files."""
+    try:
+        opts = _tool_options("analyze", list(inputs), "runs",
+                             _option_sets("analyze", tilt_before=tilt_before,
+                                          tilt_after=tilt_after, tau_c=tau_c,
+                                          bin_width=bin_width), sets)
+        out = _output_path(output)
+        if out.exists() and not out.is_dir():
+            raise InputError("-o", None, f"'{out}' exists and is not a folder")
+        from bedsim.analysis.summary import analyze, format_table
+
+        summary = analyze(list(opts.runs), out, tilt_before=opts.tilt_before,
+                          tilt_after=opts.tilt_after, tau_c=opts.tau_c, bin_width=opts.bin_width)
+    except InputError as err:
+        _fail(err)
+    click.echo(format_table(summary))
+    if not quiet:
+        click.echo(f"{summary.csv}; figures: " + ", ".join(Path(f).name for f in summary.figures),
+                   err=True)
+        for note in summary.notes:
+            click.echo(f"note: {note}", err=True)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,327 @@
+"""NetCDF-4 output files (CF conventions), shared by bed and run files.
+
+Layout (docs/output.md): dimensions ``time`` (unlimited),
+``particle`` and ``flux_time`` (unlimited); per-frame ``x, y, z`` [m],
+``vx, vy, vz`` [m/s] (float64), ``state`` (int8, flags 1..5),
+``u_forcing`` [m/s]; per-particle ``diameter`` [m] and ``fixed`` (int8);
+``flux`` [m2/s] and ``phi_s`` [1] per flux bin. bedsim adds ``n_contacts``
+(time, particle; int8) for analysis.
+
+Provenance: global attributes ``bedsim_version``, ``seed``, ``config`` (the
+resolved case as YAML), ``d50``, ``d50_number``, ``Conventions`` and one
+``date_created``, the only wall-clock time in the file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import math
+import os
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+
+from bedsim import __version__
+from bedsim.core.records import Grains
+from bedsim.core.state import STATE_MEANINGS
+from bedsim.edge.errors import InputError
+
+CONVENTIONS = "CF-1.10"
+
+_FRAME_VARS = (
+    # name, dtype, long name, units
+    ("x", "f8", "downstream centre position", "m"),
+    ("y", "f8", "cross-stream centre position", "m"),
+    ("z", "f8", "height of the centre above the floor", "m"),
+    ("vx", "f8", "downstream centre velocity", "m s-1"),
+    ("vy", "f8", "cross-stream centre velocity", "m s-1"),
+    ("vz", "f8", "vertical centre velocity", "m s-1"),
+)
+
+
+def provenance_attrs(case, *, d50, d50_number, title):
+    """Global attributes every bedsim file carries (no wall-clock time
+    except ``date_created``)."""
+    return {
+        "title": title,
+        "Conventions": CONVENTIONS,
+        "bedsim_version": __version__,
+        "seed": int(case.seed),
+        "name": case.name,
+        "d50": float(d50),
+        "d50_number": float(d50_number),
+        "d50_units": "m",
+        "domain_length": float(case.domain.length),
+        "domain_width": float(case.domain.width),
+        "config": case.to_yaml(),
+        "date_created": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
+    }
+
+
+def _grain_vars(ds, diameter, fixed):
+    """The per-particle ``diameter`` [m] and ``fixed`` (int8) variables."""
+    d = ds.createVariable("diameter", "f8", ("particle",))
+    d.long_name = "grain diameter"
+    d.units = "m"
+    d[:] = diameter
+    f = ds.createVariable("fixed", "i1", ("particle",))
+    f.long_name = "1 for grains that never move"
+    f.flag_values = np.array([0, 1], dtype=np.int8)
+    f.flag_meanings = "free fixed"
+    f[:] = fixed
+
+
+def _define(ds, diameter, fixed, attrs):
+    """Dimensions, variables and attributes of an empty bed/run file."""
+    n = len(diameter)
+    ds.createDimension("time", None)
+    ds.createDimension("particle", n)
+    ds.createDimension("flux_time", None)
+    for key, value in attrs.items():
+        ds.setncattr(key, value)
+    t = ds.createVariable("time", "f8", ("time",))
+    t.units = "s"
+    t.standard_name = "time"
+    t.long_name = "time since the start of the run"
+    p = ds.createVariable("particle", "i4", ("particle",))
+    p.long_name = "particle index, in the order of the scene or bed it came from"
+    p[:] = np.arange(n, dtype=np.int32)
+    for name, dtype, long_name, units in _FRAME_VARS:
+        v = ds.createVariable(name, dtype, ("time", "particle"))
+        v.long_name = long_name
+        v.units = units
+    s = ds.createVariable("state", "i1", ("time", "particle"))
+    s.long_name = "particle state"
+    s.flag_values = np.arange(1, 6, dtype=np.int8)
+    s.flag_meanings = STATE_MEANINGS
+    c = ds.createVariable("n_contacts", "i1", ("time", "particle"))
+    c.long_name = "number of touching neighbours, the floor counted as one"
+    c.units = "1"
+    _grain_vars(ds, diameter, fixed)
+    u = ds.createVariable("u_forcing", "f8", ("time",))
+    u.long_name = "forcing velocity at x = 0 (scaled)"
+    u.units = "m s-1"
+    ft = ds.createVariable("flux_time", "f8", ("flux_time",))
+    ft.long_name = "end of the flux bin"
+    ft.units = "s"
+    q = ds.createVariable("flux", "f8", ("flux_time",))
+    q.long_name = "net volumetric transport across x = L per unit width"
+    q.units = "m2 s-1"
+    ph = ds.createVariable("phi_s", "f8", ("flux_time",))
+    ph.long_name = "dimensionless transport rate (Eq. 52)"
+    ph.units = "1"
+
+
+def _append_frame(ds, time, pos, vel, state, n_contacts, u_forcing):
+    k = len(ds.dimensions["time"])
+    ds["time"][k] = time
+    for a, name in enumerate(("x", "y", "z")):
+        ds[name][k, :] = pos[:, a]
+    for a, name in enumerate(("vx", "vy", "vz")):
+        ds[name][k, :] = vel[:, a]
+    ds["state"][k, :] = state
+    ds["n_contacts"][k, :] = n_contacts
+    ds["u_forcing"][k] = u_forcing
+
+
+@contextlib.contextmanager
+def _atomic(path):
+    """An open NetCDF-4 dataset on a temporary file beside ``path``, renamed
+    into place when the block succeeds: a failure leaves nothing behind."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.part")
+    try:
+        with netCDF4.Dataset(tmp, "w", format="NETCDF4") as ds:
+            yield ds
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_bed(path, bed, case):
+    """Write a bed file (one frame at t = 0, at rest, no flow).
+
+    Written to a temporary file beside ``path`` and renamed into place, so
+    a failure never leaves a half-written bed behind.
+    """
+    path = Path(path)
+    attrs = provenance_attrs(case, d50=bed.d50, d50_number=bed.d50_number,
+                             title=f"bedsim bed '{case.name}' ({case.bed.method} deposition)")
+    attrs["bed_method"] = case.bed.method
+    with _atomic(path) as ds:
+        _define(ds, bed.diameter, bed.fixed, attrs)
+        _append_frame(ds, 0.0, bed.pos, np.zeros_like(bed.pos), bed.state, bed.n_contacts, 0.0)
+    return path
+
+
+class RunWriter:
+    """A run file written while the run goes on.
+
+    Frames are buffered; the caller appends them with :meth:`flush` when
+    :attr:`due` (every ``flush_frames`` frames). The file is closed between
+    flushes, so it can be read during the run and a killed
+    run keeps every flushed frame. Per-grain analysis quantities and the run
+    attributes are rewritten at every flush, so they always describe the
+    frames on disk.
+    """
+
+    def __init__(self, path, *, diameter, fixed, attrs, flush_frames):
+        self.path = Path(path)
+        self.flush_frames = int(flush_frames)
+        self._frames = []
+        self._flux = []
+        with netCDF4.Dataset(self.path, "w", format="NETCDF4") as ds:
+            _define(ds, diameter, fixed, attrs)
+            h = ds.createVariable("hiding", "f8", ("particle",))
+            h.long_name = "time-mean squared ratio of reduced to unreduced velocity, (U_r/U_0)^2"
+            h.units = "1"
+            h.comment = ("sum of U_r^2 (Eq. 4, wake included) over sum of u(x,t)^2, "
+                         "sampled at every frame; NaN where u was always 0")
+            un = ds.createVariable("xu", "f8", ("time", "particle"))
+            un.long_name = "unwrapped downstream position (x plus whole box lengths crossed)"
+            un.units = "m"
+
+    def add_frame(self, time, pos, vel, state, n_contacts, u_forcing, xu):
+        self._frames.append((float(time), pos.copy(), vel.copy(), state.copy(), n_contacts.copy(),
+                             float(u_forcing), xu.copy()))
+
+    @property
+    def due(self) -> bool:
+        """``flush_frames`` frames are waiting: time to :meth:`flush`."""
+        return len(self._frames) >= self.flush_frames
+
+    def add_flux(self, t_end, flux, phi_s):
+        self._flux.append((float(t_end), float(flux), float(phi_s)))
+
+    def flush(self, hiding=None, attrs=None):
+        """Append the buffered frames and flux bins; update the per-grain
+        ``hiding`` and the run attributes when given."""
+        with netCDF4.Dataset(self.path, "a") as ds:
+            for time, pos, vel, state, nc, u, xu in self._frames:
+                _append_frame(ds, time, pos, vel, state, nc, u)
+                ds["xu"][len(ds.dimensions["time"]) - 1, :] = xu
+            k = len(ds.dimensions["flux_time"])
+            for j, (t_end, q, phi) in enumerate(self._flux):
+                ds["flux_time"][k + j] = t_end
+                ds["flux"][k + j] = q
+                ds["phi_s"][k + j] = phi
+            if hiding is not None:
+                ds["hiding"][:] = hiding
+            for key, value in (attrs or {}).items():
+                ds.setncattr(key, value)
+        self._frames.clear()
+        self._flux.clear()
+
+
+def angle_summary(angle):
+    """``pocket_angle_median``, ``pocket_angle_mean`` [degree] and
+    ``pocket_angle_count`` over the finite angles (NaN where none)."""
+    ok = np.isfinite(angle)
+    return {"pocket_angle_median": float(np.median(angle[ok])) if ok.any() else float("nan"),
+            "pocket_angle_mean": float(np.mean(angle[ok])) if ok.any() else float("nan"),
+            "pocket_angle_count": int(ok.sum())}
+
+
+def write_tilt(path, *, angle, carriers, surface, diameter, fixed, pos, attrs):
+    """Write a tilt file (docs/output.md): ``pocket_angle`` [degree] per
+    particle (NaN off the surface, for fixed grains and for grains that
+    cannot rest untilted), ``carriers``, ``surface``, ``diameter``,
+    ``fixed`` and the tilted frame's positions; the attributes of ``attrs``
+    plus those of :func:`angle_summary`.
+    Written to a temporary file and renamed into place."""
+    attrs = dict(attrs)
+    attrs.update(angle_summary(angle))
+    with _atomic(path) as ds:
+        ds.createDimension("particle", len(angle))
+        for key, value in attrs.items():
+            ds.setncattr(key, value)
+        p = ds.createVariable("particle", "i4", ("particle",))
+        p.long_name = "particle index, in the order of the input file"
+        p[:] = np.arange(len(angle), dtype=np.int32)
+        a = ds.createVariable("pocket_angle", "f8", ("particle",))
+        a.long_name = "pocket friction angle: downstream tilt of gravity at which the grain moves"
+        a.units = "degree"
+        a.comment = "NaN where the grain is not at the surface, is fixed, or cannot rest untilted"
+        a[:] = angle
+        c = ds.createVariable("carriers", "i1", ("particle",))
+        c.long_name = ("contacts carrying the grain at onset: 1 it climbs over one grain, "
+                       "2 over the saddle of two, 0 it rests at every tilt; -1 not computed")
+        c.units = "1"
+        c[:] = carriers
+        s = ds.createVariable("surface", "i1", ("particle",))
+        s.long_name = ("1 for grains at the top of the bed (top seen from straight above, "
+                       "carrying no other grain)")
+        s.flag_values = np.array([0, 1], dtype=np.int8)
+        s.flag_meanings = "buried surface"
+        s[:] = surface.astype(np.int8)
+        _grain_vars(ds, diameter, fixed)
+        for a_, (name, _dtype, long_name, units) in enumerate(_FRAME_VARS[:3]):
+            v = ds.createVariable(name, "f8", ("particle",))
+            v.long_name = long_name + " in the tilted frame"
+            v.units = units
+            v[:] = pos[:, a_]
+    return path
+
+
+# --------------------------------------------------------------------------
+# Reading
+# --------------------------------------------------------------------------
+
+def is_netcdf(path) -> bool:
+    """The one rule for "is this a NetCDF file": its first bytes are the
+    NetCDF-3 (``CDF``) or NetCDF-4/HDF5 signature. A missing or unreadable
+    file is an :class:`InputError`."""
+    path = str(path)
+    try:
+        with open(path, "rb") as fh:
+            magic = fh.read(8)
+    except FileNotFoundError:
+        raise InputError(path, None, "no such file") from None
+    except OSError as exc:
+        raise InputError(path, None, f"cannot read it ({exc.strerror})") from None
+    return magic.startswith(b"CDF") or magic == b"\x89HDF\r\n\x1a\n"
+
+
+def open_netcdf(name):
+    """``netCDF4.Dataset(name)`` for reading; a file that is not NetCDF is
+    an :class:`InputError`."""
+    try:
+        return netCDF4.Dataset(name, "r")
+    except OSError as err:
+        raise InputError(name, None, f"cannot be read as NetCDF ({err.strerror or err})") from None
+
+
+def grains_from_file(path, case, frame=-1) -> Grains:
+    """Grains of a bed or run file (frame ``frame``, the last by default).
+    The file's domain must be the case's."""
+    name = str(path)
+    with open_netcdf(name) as ds:
+        for var in ("x", "y", "z", "diameter"):
+            if var not in ds.variables:
+                raise InputError(name, var, "missing: not a bedsim bed or run file")
+        nt = len(ds.dimensions["time"])
+        if nt == 0:
+            raise InputError(name, "time", "the file has no frames")
+        if not -nt <= frame < nt:
+            raise InputError(name, "--frame", f"must be in [0, {nt - 1}], got {frame}")
+        pos = np.stack([np.asarray(ds[v][frame, :], dtype=float) for v in ("x", "y", "z")], axis=1)
+        vel = np.zeros_like(pos)
+        if all(v in ds.variables for v in ("vx", "vy", "vz")):
+            vel = np.stack([np.asarray(ds[v][frame, :], dtype=float)
+                            for v in ("vx", "vy", "vz")], axis=1)
+        diameter = np.asarray(ds["diameter"][:], dtype=float)
+        fixed = (np.asarray(ds["fixed"][:], dtype=bool) if "fixed" in ds.variables
+                 else np.zeros(len(diameter), bool))
+        for key, mine in (("domain_length", case.domain.length),
+                          ("domain_width", case.domain.width)):
+            if key in ds.ncattrs() and not math.isclose(float(ds.getncattr(key)), mine,
+                                                        rel_tol=1e-12):
+                raise InputError(name, "domain." + key.split("_")[1],
+                                 f"the file's box is {float(ds.getncattr(key))} m, "
+                                 f"the case's {mine} m")
+    if not np.all(np.isfinite(pos)) or not np.all(diameter > 0):
+        raise InputError(name, "x", "positions must be finite and diameters positive")
+    return Grains(pos=pos, vel=vel, diameter=diameter, fixed=fixed)
