@@ -35,10 +35,17 @@ import math
 
 import numpy as np
 
-from bedsim.core.contacts import CONE_TOL, MAX_CONTACTS, descent_direction, find_contacts
+from bedsim.core.contacts import (
+    CONE_TOL,
+    MAX_CONTACTS,
+    contacts_near,
+    descent_direction,
+    settled_filter,
+)
 from bedsim.core.geometry import min_image, wrap
 from bedsim.core.jit import jit
 from bedsim.core.neighbours import allocate, cell_size, fill, gather, insert
+from bedsim.core.records import Grid
 from bedsim.core.state import FLOOR
 
 REST, TOO_MANY_EVENTS, BUFFER_OVERFLOW, BAD_ACTIVE_SET = 0, 1, 2, 3
@@ -199,6 +206,9 @@ def settle(i, pos, radius, head, nxt, dims, sizes, r_max, tol, top_level, bufs_i
     cand = bufs_i[0]
     idx = bufs_i[1]
     normals = bufs_f[0:MAX_CONTACTS]
+    rows = (cand, idx, normals, np.empty(MAX_CONTACTS))
+    grid = Grid(head, nxt, dims, sizes)
+    settled = settled_filter(i)
     r = radius[i]
     c = np.empty(3)
     o = np.empty(3)
@@ -223,8 +233,7 @@ def settle(i, pos, radius, head, nxt, dims, sizes, r_max, tol, top_level, bufs_i
     for leg in range(MAX_EVENTS):
         for q in range(3):
             pos[i, q] = c[q]
-        k = find_contacts(i, c, r, pos, radius, i, head, nxt, dims, sizes, r_max, tol,
-                          cand, idx, normals)
+        k = contacts_near(i, c, r, r + r_max + tol, tol, pos, radius, grid, settled, rows)
         if k < 0:
             return BUFFER_OVERFLOW, leg
         dn = descent_direction(normals, k, g, lam, d)

@@ -32,6 +32,7 @@ import numpy as np
 from bedsim.core.geometry import moved, separation
 from bedsim.core.jit import jit
 from bedsim.core.neighbours import gather
+from bedsim.core.records import ContactFilter, Grid
 from bedsim.core.state import FLOOR, LOCKED, RESTING
 
 CONE_TOL = 1e-9
@@ -278,64 +279,86 @@ def descent_direction(normals, k, g, lam, d):
 
 
 @jit
-def find_contacts(i, c, r, pos, radius, n_settled, head, nxt, dims, sizes, r_max,
-                  tol, cand, idx, normals):
-    """Contacts of a sphere of radius ``r`` [m] centred at ``c`` (3,) [m].
+def settled_filter(n_settled):
+    """Contacts with grains ``0 .. n_settled - 1`` only, whatever their
+    state (the settled grains of a deposition; all grains with N)."""
+    return ContactFilter(n_settled, np.empty(0, dtype=np.int8), np.empty(0, dtype=np.bool_),
+                         np.empty((0, 3)), 0.0)
 
-    Searches grains ``0 .. n_settled-1`` of the cell list (grain ``i`` itself
-    excluded) and the floor. Writes neighbour indices (``FLOOR`` for the floor)
-    to ``idx`` and unit normals to the rows of ``normals``. Returns the number
-    of contacts, or -1 if a buffer overflowed.
+
+@jit
+def contacts_near(i, x, r, reach, tol, pos, radius, grid, flt, rows):
+    """Contacts of a sphere of radius ``r`` [m] centred at ``x`` (3,) [m]:
+    the one contact search of bedsim.
+
+    Every grain of the cell list ``grid`` (a :class:`bedsim.core.records.Grid`)
+    within ``reach`` [m] of ``x`` whose surface gap is below ``tol`` [m],
+    grain ``i`` itself excluded, that the filter ``flt``
+    (:class:`bedsim.core.records.ContactFilter`) accepts: an index below
+    ``flt.limit``, and, when ``flt.state`` is not empty, at rest or fixed or
+    moving slower than ``sqrt(flt.slow2)`` [m/s]. Then the floor, if within
+    ``tol``. Candidates are taken in cell-list order, so ties break the same
+    way everywhere. Writes into ``rows = (cand, idx, nrm, dinv)``: neighbour
+    indices (``FLOOR`` for the floor), unit normals toward the sphere and
+    ``1 / (r + r_j)`` (0 for the floor). Returns the number of contacts, or
+    -1 if a buffer overflowed.
     """
-    length = sizes[3]
-    width = sizes[4]
-    reach = r + r_max + tol
-    m = gather(c[0], c[1], reach, c[2] - reach, c[2] + reach, head, nxt, dims, sizes, cand)
+    cand, idx, nrm, dinv = rows
+    length = grid.sizes[3]
+    width = grid.sizes[4]
+    m = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, grid.head, grid.nxt, grid.dims,
+               grid.sizes, cand)
     if m < 0:
         return -1
+    by_state = flt.state.shape[0] > 0
+    vel = flt.vel
     k = 0
     for p in range(m):
         j = cand[p]
-        if j == i or j >= n_settled:
+        if j == i or j >= flt.limit:
             continue
-        dx, dy, dz = separation(c, pos, j, length, width)
+        if by_state and flt.state[j] < RESTING and not flt.fixed[j]:
+            if vel[j, 0] ** 2 + vel[j, 1] ** 2 + vel[j, 2] ** 2 >= flt.slow2:
+                continue
+        dx, dy, dz = separation(x, pos, j, length, width)
+        d = r + radius[j]
         dist = np.sqrt(dx * dx + dy * dy + dz * dz)
-        if dist - (r + radius[j]) < tol:
+        if dist - d < tol:
             if k >= idx.shape[0]:
                 return -1
             idx[k] = j
-            normals[k, 0] = dx / dist
-            normals[k, 1] = dy / dist
-            normals[k, 2] = dz / dist
+            nrm[k, 0] = dx / dist
+            nrm[k, 1] = dy / dist
+            nrm[k, 2] = dz / dist
+            dinv[k] = 1.0 / d
             k += 1
-    if c[2] - r < tol:
+    if x[2] - r < tol:
         if k >= idx.shape[0]:
             return -1
         idx[k] = FLOOR
-        normals[k, 0] = 0.0
-        normals[k, 1] = 0.0
-        normals[k, 2] = 1.0
+        nrm[k, 0] = 0.0
+        nrm[k, 1] = 0.0
+        nrm[k, 2] = 1.0
+        dinv[k] = 0.0
         k += 1
     return k
 
 
 @jit
 def contact_buffers():
-    """Work arrays of :func:`contacts_of`: ``(cand, idx, normals, centre)``."""
+    """Work arrays of :func:`contacts_of`: ``(cand, idx, normals, dinv)``."""
     return (np.empty(4096, dtype=np.int64), np.empty(MAX_CONTACTS, dtype=np.int64),
-            np.empty((MAX_CONTACTS, 3)), np.empty(3))
+            np.empty((MAX_CONTACTS, 3)), np.empty(MAX_CONTACTS))
 
 
 @jit
 def contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs):
-    """:func:`find_contacts` of grain ``i`` where it is, among all grains;
-    indices and normals land in ``bufs[1]`` and ``bufs[2]``
+    """Contacts of grain ``i`` where it is, among all grains (gap below
+    ``tol`` [m]); indices and normals land in ``bufs[1]`` and ``bufs[2]``
     (:func:`contact_buffers`)."""
-    cand, idx, normals, c = bufs
-    for a in range(3):
-        c[a] = pos[i, a]
-    return find_contacts(i, c, radius[i], pos, radius, radius.shape[0], head, nxt, dims, sizes,
-                         r_max, tol, cand, idx, normals)
+    r = radius[i]
+    return contacts_near(i, pos[i], r, r + r_max + tol, tol, pos, radius,
+                         Grid(head, nxt, dims, sizes), settled_filter(radius.shape[0]), bufs)
 
 
 @jit

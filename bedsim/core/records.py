@@ -62,6 +62,15 @@ Grid = namedtuple("Grid", [
 ])
 """The cell list of :mod:`bedsim.core.neighbours`."""
 
+ContactFilter = namedtuple("ContactFilter", [
+    "limit",   # only grains j < limit are contacts
+    "state",   # (N,) int8 states, or empty: no test of the state
+    "fixed",   # (N,) bool (with state)
+    "vel",     # (N, 3) float64 [m/s] (with state)
+    "slow2",   # [m2/s2] a moving, unfixed grain counts if |v|^2 < slow2 (-1: never)
+])
+"""Which grains :func:`bedsim.core.contacts.contacts_near` takes as contacts."""
+
 Flow = namedtuple("Flow", [
     "useries",  # (n,) float64 [m/s] forcing samples u0 at forcing times f_t0 + k f_dt
     "zeta",     # (ns,) float64 slice heights over the radius, in (-1, 1)

@@ -78,19 +78,17 @@ def motion_accel(x, v, t, ctx, acc, lam):
     """The force entry point: acceleration ``acc`` (3,) [m/s2] of the grain
     ``ctx.i`` at (x, v, t) on its ``ctx.k`` supports ``ctx.sups`` (a
     :class:`bedsim.core.records.Motion`), normal forces [N] in ``lam``.
-    Returns False for a degenerate support pair."""
-    scr = ctx.scr
-    g = ctx.grains
-    prm = ctx.prm
-    i = ctx.i
-    k = ctx.k
-    nrm = scr.nrm
-    dinv = scr.dinv
-    force = scr.work[10]
-    for s in range(k):
-        _gap, dinv[s] = support_normal(x, g.radius[i], ctx.sups[s], g.pos, g.radius, prm.length,
-                                       prm.width, nrm, s)
-    grain_force(i, x, v, t, ctx.nwc, g, ctx.flow, prm, scr, force)
-    mn = normal_mass(i, g.vol, prm)
-    mt = tangential_mass(g.vol[i], k, nrm, prm.rho_s, prm.cm_rho_f, prm.noslip)
-    return constrained_accel(force, v, nrm, dinv, k, mn, mt, acc, lam)
+    Returns False for a degenerate support pair. The force lands in
+    ``ctx.scr.work[10]``, the support normals in ``ctx.scr.nrm``."""
+    # (fields are read where they are used: a record bound to a local
+    # variable costs a reference count on each of its arrays per call)
+    for s in range(ctx.k):
+        _gap, ctx.scr.dinv[s] = support_normal(x, ctx.grains.radius[ctx.i], ctx.sups[s],
+                                               ctx.grains.pos, ctx.grains.radius,
+                                               ctx.prm.length, ctx.prm.width, ctx.scr.nrm, s)
+    grain_force(ctx.i, x, v, t, ctx.nwc, ctx.grains, ctx.flow, ctx.prm, ctx.scr,
+                ctx.scr.work[10])
+    mt = tangential_mass(ctx.grains.vol[ctx.i], ctx.k, ctx.scr.nrm, ctx.prm.rho_s,
+                         ctx.prm.cm_rho_f, ctx.prm.noslip)
+    return constrained_accel(ctx.scr.work[10], v, ctx.scr.nrm, ctx.scr.dinv, ctx.k,
+                             normal_mass(ctx.i, ctx.grains.vol, ctx.prm), mt, acc, lam)

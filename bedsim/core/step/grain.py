@@ -153,11 +153,29 @@ def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, w):
 
 
 @jit
+def current_supports(i, g, sups):
+    """The supports of moving grain ``i`` into ``sups``: returns their number
+    and whether they must be chosen afresh (a support started moving)."""
+    k = g.state[i] - 1
+    need_select = False
+    for s in range(k):
+        sups[s] = g.sup[i, s]
+        if sups[s] != FLOOR and g.state[sups[s]] < RESTING and not g.fixed[sups[s]]:
+            need_select = True
+    return k, need_select
+
+
+@jit
 def finish_step(i, t, x_start, x0, v0, sups, k, w):
     """Moving grain ``i`` ends its step at (x0, v0) on supports ``sups``:
     written back, wrapped into the box, at rest if slow and held, and the
-    cached verdicts around it dropped."""
+    cached verdicts around it dropped; or, if that end would leave it deeper
+    in a neighbour than where it began, stopped where it began (a jam)."""
     g, prm = w.grains, w.prm
+    if deepens_overlap(i, x0, g.pos[i], g, w.grid, prm, w.slack, w.scr.cand):
+        # where the step began it overlapped nothing new
+        stop_in_place(i, STAT_JAMS, t, w)
+        return
     for q in range(3):
         g.pos[i, q] = x0[q]
         g.vel[i, q] = v0[q]
@@ -189,12 +207,7 @@ def advance(i, t, w):
     x1, v1, xs, vs = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     lam = np.empty(MAX_CONTACTS)
     sups = np.empty(2, dtype=np.int64)
-    k = g.state[i] - 1
-    need_select = False
-    for s in range(k):
-        sups[s] = g.sup[i, s]
-        if sups[s] != FLOOR and g.state[sups[s]] < RESTING and not g.fixed[sups[s]]:
-            need_select = True  # a support started moving
+    k, need_select = current_supports(i, g, sups)
     h = prm.dt
     tt = t
     partners = np.empty(MAX_PARTNERS, dtype=np.int64)
@@ -303,9 +316,5 @@ def advance(i, t, w):
         stop_in_place(i, STAT_EVENT_CAP, t, w)
         return
     c0 = cycles()
-    if deepens_overlap(i, x0, g.pos[i], g, w.grid, prm, w.slack, scr.cand):
-        # a jam as above: where the step began it overlapped nothing new
-        stop_in_place(i, STAT_JAMS, t, w)
-    else:
-        finish_step(i, t, x_start, x0, v0, sups, k, w)
+    finish_step(i, t, x_start, x0, v0, sups, k, w)
     stats[PHASE_SETTLE] += cycles() - c0

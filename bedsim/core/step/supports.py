@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 
-from bedsim.core.geometry import separation
+from bedsim.core.contacts import contacts_near
 from bedsim.core.jit import jit
 from bedsim.core.motion import constrained_accel, tangential_mass
-from bedsim.core.neighbours import gather
-from bedsim.core.state import FLOOR, FREE, NONE, RESTING
+from bedsim.core.records import ContactFilter
+from bedsim.core.state import FREE, NONE
 from bedsim.core.step.forces import normal_mass
 
 
@@ -38,45 +38,11 @@ def resting_contacts(i, x, r, g, grid, prm, slack, scr, slow_ok=False, tol_scale
     ``scr.idx``, ``scr.nrm`` (normals toward the grain) and ``scr.dinv``
     (``1 / (r + r_j)``, 0 for the floor); returns their number, or -1 on
     overflow."""
-    cand, idx, nrm, dinv = scr.cand, scr.idx, scr.nrm, scr.dinv
-    pos, vel, radius = g.pos, g.vel, g.radius
     tol = prm.tol * tol_scale
-    reach = r + prm.r_max + tol + slack
-    m = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, grid.head, grid.nxt, grid.dims,
-               grid.sizes, cand)
-    if m < 0:
-        return -1
-    k = 0
-    slow2 = prm.rest_speed * prm.rest_speed
-    for p in range(m):
-        j = cand[p]
-        if j == i:
-            continue
-        if g.state[j] < RESTING and not g.fixed[j]:
-            if not slow_ok or vel[j, 0] ** 2 + vel[j, 1] ** 2 + vel[j, 2] ** 2 >= slow2:
-                continue
-        dx, dy, dz = separation(x, pos, j, prm.length, prm.width)
-        d = r + radius[j]
-        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if dist - d < tol:
-            if k >= idx.shape[0]:
-                return -1
-            idx[k] = j
-            nrm[k, 0] = dx / dist
-            nrm[k, 1] = dy / dist
-            nrm[k, 2] = dz / dist
-            dinv[k] = 1.0 / d
-            k += 1
-    if x[2] - r < tol:
-        if k >= idx.shape[0]:
-            return -1
-        idx[k] = FLOOR
-        nrm[k, 0] = 0.0
-        nrm[k, 1] = 0.0
-        nrm[k, 2] = 1.0
-        dinv[k] = 0.0
-        k += 1
-    return k
+    slow2 = prm.rest_speed * prm.rest_speed if slow_ok else -1.0
+    flt = ContactFilter(g.pos.shape[0], g.state, g.fixed, g.vel, slow2)
+    return contacts_near(i, x, r, r + prm.r_max + tol + slack, tol, g.pos, g.radius, grid, flt,
+                         (scr.cand, scr.idx, scr.nrm, scr.dinv))
 
 
 @jit
