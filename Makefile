@@ -21,7 +21,7 @@ OUT    ?= out
 PAPER   = $(OUT)/paper_mixed
 FIGS   ?= docs/figures/paper_mixed
 
-.PHONY: demo test test-fast lint bench bench-dt env clean paper-figures
+.PHONY: demo test test-fast lint bench bench-compile bench-dt env clean paper-figures
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -53,6 +53,10 @@ bench: env
 	$(PY) scripts/bench_build.py --out benchmarks/build_bed.md
 	$(PY) scripts/bench_run.py --out benchmarks/run.md
 	$(PY) scripts/compare_bed_methods.py --out benchmarks/bed_methods.md
+
+# Compile and warm run time beside an older checkout: make bench-compile OLD=../old
+bench-compile: env
+	$(PY) scripts/bench_compile.py --out benchmarks/compile.md $(OLD) .
 
 bench-dt: env
 	$(PY) scripts/bench_dt.py --dts 1e-4,5e-4,1e-3,2e-3 --members 8 --jobs 2 --out benchmarks/dt.md

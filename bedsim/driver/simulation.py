@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bedsim.core.contacts import count_contacts, recount_contacts
+from bedsim.core.contacts import MAX_CONTACTS, count_contacts, recount_contacts
 from bedsim.core.drag import slice_areas
 from bedsim.core.forcing import Forcing
 from bedsim.core.neighbours import allocate, cell_size, fill
@@ -33,7 +33,6 @@ from bedsim.core.params import make_params
 from bedsim.core.records import Flow, GrainArrays, Grains, Grid, Ledger, Verdicts
 from bedsim.core.state import NONE, RESTING, STALE
 from bedsim.core.step import diagnostics, loop
-from bedsim.core.step.buffers import STEP_CONTACTS
 
 
 @dataclass(frozen=True)
@@ -102,7 +101,7 @@ class Simulation:
             makers=np.full((n, ns), -1, dtype=np.int64),
             ratios=np.full((n, ns), np.inf),
             # when each resting grain was last looked at, and its contacts then
-            looked=np.full((n, 2 + STEP_CONTACTS), -10, dtype=np.int64),
+            looked=np.full((n, 2 + MAX_CONTACTS), -10, dtype=np.int64),
         )
         # event counters, then phase cycles
         self.ledger = Ledger(crossing=np.zeros(1),

@@ -21,7 +21,6 @@ from bedsim.core.jit import cycles, jit
 from bedsim.core.motion import support_normal
 from bedsim.core.records import Motion
 from bedsim.core.state import FLOOR, NONE, RESTING
-from bedsim.core.step.buffers import STEP_CONTACTS
 from bedsim.core.step.diagnostics import (
     PHASE_COLLIDE,
     PHASE_IMPACT,
@@ -127,7 +126,7 @@ def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, w):
         j = partners[p]
         # a grain just hit is touching even if the located contact
         # left a gap a little over the tolerance (slow approach)
-        if (not holds_value(scr.idx, kt, j) and kt < STEP_CONTACTS
+        if (not holds_value(scr.idx, kt, j) and kt < MAX_CONTACTS
                 and surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
                 < TOUCH_TOL_SCALE * prm.tol):
             support_normal(x0, r, j, g.pos, g.radius, prm.length, prm.width, scr.nrm, kt)
