@@ -94,7 +94,7 @@ def carries_another(pos, radius, head, nxt, dims, sizes, r_max, tol, out):
     """``out[i]`` True when a touching neighbour of grain ``i`` has its
     centre higher than ``i``'s (it leans on ``i``). Returns -1, or the first
     grain whose contact buffers overflowed."""
-    bufs = contact_buffers()
+    bufs = contact_buffers(radius.shape[0])
     normals = bufs[2]
     for i in range(len(radius)):
         k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
@@ -168,7 +168,7 @@ def exact_angles(sel, pos, radius, head, nxt, dims, sizes, r_max, tol, angle, ca
     """:func:`critical_tilt` of the grains ``sel`` (every other grain fixed)
     into ``angle`` [rad] and ``carriers``. Returns -1, or the first grain
     whose contact buffers overflowed."""
-    bufs = contact_buffers()
+    bufs = contact_buffers(radius.shape[0])
     normals = bufs[2]
     lam = np.empty(MAX_CONTACTS)
     for p in range(len(sel)):

@@ -345,10 +345,12 @@ def contacts_near(i, x, r, reach, tol, pos, radius, grid, flt, rows):
 
 
 @jit
-def contact_buffers():
-    """Work arrays of :func:`contacts_of`: ``(cand, idx, normals, dinv)``."""
+def contact_buffers(n):
+    """Work arrays of :func:`contacts_of` for a bed of ``n`` grains:
+    ``(cand, idx, normals, dinv, filter)``, the filter made once here rather
+    than at every search."""
     return (np.empty(4096, dtype=np.int64), np.empty(MAX_CONTACTS, dtype=np.int64),
-            np.empty((MAX_CONTACTS, 3)), np.empty(MAX_CONTACTS))
+            np.empty((MAX_CONTACTS, 3)), np.empty(MAX_CONTACTS), settled_filter(n))
 
 
 @jit
@@ -358,7 +360,8 @@ def contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs):
     (:func:`contact_buffers`)."""
     r = radius[i]
     return contacts_near(i, pos[i], r, r + r_max + tol, tol, pos, radius,
-                         Grid(head, nxt, dims, sizes), settled_filter(radius.shape[0]), bufs)
+                         Grid(head, nxt, dims, sizes), bufs[4],
+                         (bufs[0], bufs[1], bufs[2], bufs[3]))
 
 
 @jit
@@ -366,7 +369,7 @@ def classify_rest(pos, radius, n, head, nxt, dims, sizes, r_max, tol, state, nco
     """States of grains at rest: 5 (locked) or 4 (able to move), and their
     number of contacts (floor included). Returns -1, or the first grain whose
     contact buffers overflowed."""
-    bufs = contact_buffers()
+    bufs = contact_buffers(radius.shape[0])
     normals = bufs[2]
     for i in range(n):
         k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
@@ -383,7 +386,7 @@ def count_contacts(pos, radius, n, head, nxt, dims, sizes, r_max, tol, out):
     ``out`` (n,). Returns -1, or the first grain whose buffers overflowed.
     (The contacts of :func:`classify_rest` without its locked test, which
     costs most of it: this runs at every output frame.)"""
-    bufs = contact_buffers()
+    bufs = contact_buffers(radius.shape[0])
     for i in range(n):
         k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
         if k < 0:
@@ -401,7 +404,7 @@ def recount_contacts(pos, old, radius, n, head, nxt, dims, sizes, r_max, tol, ou
     moved, so every grain within reach of where a moved grain was or now is
     is counted afresh, and the rest keep theirs. Returns -1, or the first
     grain whose buffers overflowed (then count everything afresh)."""
-    bufs = contact_buffers()
+    bufs = contact_buffers(radius.shape[0])
     cand = bufs[0]
     dirty = np.zeros(n, dtype=np.bool_)
     for i in range(n):

@@ -108,11 +108,12 @@ def refresh_wake_list(i, x0, margin, nwc, wc_x, wc_margin, w):
 
 
 @jit
-def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, w):
+def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, force, best, w):
     """Choose the supports of moving grain ``i`` at (x0, v0) afresh among
     its resting contacts and the moving grains it hit in this step
     (``partners``), and project it onto them. ``forced`` (a grain or
-    ``NONE``) must be among them. Returns their number, or -1 for a jam
+    ``NONE``) must be among them. ``force`` (3,) and ``best`` (2,) are the
+    event loop's work arrays. Returns their number, or -1 for a jam
     (the forced contact cannot carry it either)."""
     g, prm, scr = w.grains, w.prm, w.scr
     r = g.radius[i]
@@ -133,13 +134,11 @@ def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, w):
             scr.idx[kt] = j
             scr.dinv[kt] = 1.0 / (r + g.radius[j])
             kt += 1
-    force = np.empty(3)
     grain_force(i, x0, v0, tt, nwc, g, w.flow, prm, scr, force)
     must = -1
     for q in range(kt):
         if forced != NONE and scr.idx[q] == forced:
             must = q
-    best = np.empty(2, dtype=np.int64)
     n, amb = select_supports(i, force, v0, kt, g.vol, prm, scr, best, must)
     if amb:
         w.ledger.stats[STAT_AMBIGUOUS] += 1
@@ -206,6 +205,8 @@ def advance(i, t, w):
     x1, v1, xs, vs = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     lam = np.empty(MAX_CONTACTS)
     sups = np.empty(2, dtype=np.int64)
+    force = np.empty(3)
+    best = np.empty(2, dtype=np.int64)
     k, need_select = current_supports(i, g, sups)
     h = prm.dt
     tt = t
@@ -232,7 +233,8 @@ def advance(i, t, w):
         c1 = cycles()
         stats[PHASE_WAKE] += c1 - c0
         if need_select:
-            k = reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, w)
+            k = reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, force, best,
+                         w)
             if k < 0:
                 stop_in_place(i, STAT_JAMS, t, w)
                 return
