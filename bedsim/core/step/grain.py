@@ -193,6 +193,56 @@ def finish_step(i, t, x_start, x0, v0, sups, k, w):
 
 
 @jit
+def integrate_leg(x0, v0, tt, h, ctx, x1, v1, xs, vs, lam):
+    """One leg of at most ``h`` [s] from (x0, v0) at ``tt`` on the supports of
+    ``ctx``: RK4, projected onto the supports, into (x1, v1), cut short where
+    a support lets go. Returns the leg's length [s], or -1 for a degenerate
+    support pair (nothing integrated)."""
+    if not rk4(x0, v0, tt, h, ctx, x1, v1, lam):
+        return -1.0
+    lmin = settle_on_supports(x1, v1, tt + h, ctx, lam)
+    if ctx.k > 0 and lmin < 0.0:
+        return locate_loss(x0, v0, tt, h, lmin, ctx, xs, vs, x1, v1, lam)
+    return h
+
+
+@jit
+def blocked_again(s_col, j_col, last_zero, forced, vstart, prm):
+    """The zero-time rules of a collision met at the very start of a leg
+    (``s_col == 0``): the same contact blocking the motion again at once is
+    a jam (for a grain slower than ``rest_speed`` only once it was already
+    forced among the supports: then no support set carries it). Returns
+    ``(jam, forced, last_zero)``: the contact the next supports must hold,
+    and the contact met at zero time (``NONE`` if none)."""
+    again = s_col == 0.0 and j_col == last_zero
+    if again and (forced == j_col or vstart >= prm.rest_speed):
+        return True, forced, last_zero
+    if again:
+        forced = j_col  # a slow grain: the next supports must hold it
+    return False, forced, (j_col if s_col == 0.0 else NONE)
+
+
+@jit
+def ends_step(outcome, i, t, x_start, x0, kt, w):
+    """Carry out an impact's outcome that ends grain ``i``'s step: refused
+    (nothing written back), jammed (stopped where the step began) or come
+    to rest at ``x0`` on its ``kt`` contacts. Returns whether it ended."""
+    if outcome == REFUSED:
+        return True  # nothing was written back: the grain stays as it was
+    if outcome == JAMMED:
+        stop_in_place(i, STAT_JAMS, t, w)
+        return True
+    if outcome == RESTS:
+        g = w.grains
+        g.pos[i, :] = x0
+        wrap_and_count(i, x_start, g, w.prm, w.ledger.crossing)
+        come_to_rest(i, kt, g, w.verdicts, w.grid, w.flow, w.prm, w.slack, w.scr,
+                     w.ledger.stats)
+        return True
+    return False
+
+
+@jit
 def advance(i, t, w):
     """Advance moving grain ``i`` from ``t`` [s] over one step, handling every
     event inside it in time order."""
@@ -242,15 +292,12 @@ def advance(i, t, w):
         c0 = cycles()
         stats[PHASE_SUPPORTS] += c0 - c1
         ctx = Motion(i, sups, k, nwc, g, w.flow, prm, scr)
-        if not rk4(x0, v0, tt, h, ctx, x1, v1, lam):
+        s_loss = integrate_leg(x0, v0, tt, h, ctx, x1, v1, xs, vs, lam)
+        if s_loss < 0.0:
             # collinear supports: keep the one that pushes more and go on
             stats[STAT_DEGENERATE] += 1
             need_select = True
             continue
-        lmin = settle_on_supports(x1, v1, tt + h, ctx, lam)
-        s_loss = h
-        if k > 0 and lmin < 0.0:
-            s_loss = locate_loss(x0, v0, tt, h, lmin, ctx, xs, vs, x1, v1, lam)
         c1 = cycles()
         stats[PHASE_INTEGRATE] += c1 - c0
         s_col, j_col = earliest_collision(x0, v0, s_loss, x1, v1, ctx, w.grid, w.slack, xs)
@@ -258,15 +305,10 @@ def advance(i, t, w):
         stats[PHASE_COLLIDE] += c2 - c1
         if s_col <= s_loss and j_col != NONE:
             zero_loss = False
-            if s_col == 0.0 and j_col == last_zero and (forced == j_col
-                                                        or vstart >= prm.rest_speed):
-                # the same contact blocks the motion again at once (for a slow
-                # grain: even as a support): no motion is left (a jam)
+            jam, forced, last_zero = blocked_again(s_col, j_col, last_zero, forced, vstart, prm)
+            if jam:
                 stop_in_place(i, STAT_JAMS, t, w)
                 return
-            if s_col == 0.0 and j_col == last_zero and vstart < prm.rest_speed:
-                forced = j_col  # a slow grain: the next supports must hold it
-            last_zero = j_col if s_col == 0.0 else NONE
             if s_col > 0.0:
                 s_col = exact_contact(j_col, x0, v0, tt, s_col, ctx, xs, vs, x1, v1, lam)
             else:
@@ -278,15 +320,7 @@ def advance(i, t, w):
             v0[:] = v1
             outcome, n_partners, kt = impact(i, j_col, tt, x0, v0, sups, k, nwc, partners,
                                              n_partners, w)
-            if outcome == REFUSED:
-                return  # nothing was written back: the grain stays as it was
-            if outcome == JAMMED:
-                stop_in_place(i, STAT_JAMS, t, w)
-                return
-            if outcome == RESTS:
-                g.pos[i, :] = x0
-                wrap_and_count(i, x_start, g, prm, w.ledger.crossing)
-                come_to_rest(i, kt, g, w.verdicts, w.grid, w.flow, prm, w.slack, scr, stats)
+            if ends_step(outcome, i, t, x_start, x0, kt, w):
                 return
             need_select = need_select or outcome != REBOUND
             stats[PHASE_IMPACT] += cycles() - c2
@@ -310,10 +344,7 @@ def advance(i, t, w):
         h = 0.0
         break
     if h > 0.0:
-        # A jam (a cluster of grains pressing on each other in one step):
-        # the grain stays where the step began, at rest relative to it, and
-        # its supports are chosen afresh next step. Where it began it
-        # overlapped nothing, and every grain that moved since checked it.
+        # out of events (a cluster of grains pressing on each other): a jam
         stop_in_place(i, STAT_EVENT_CAP, t, w)
         return
     c0 = cycles()
