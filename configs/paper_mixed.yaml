@@ -14,3 +14,6 @@ forcing: {kind: synthetic, mean: 0.70, intensity: 0.29, integral_time: 0.1}
 # more than two runs at 0.1 ms differ from each other (the chaotic spread),
 # the analytic cases hold there (tests), and it runs 12 times faster.
 time: {dt: 2.0e-3, duration: 5.0, output_interval: 0.01}
+# The first 0.5 s, while the bed's first grains are set moving, are left out
+# of phi_s_mean (and of the means of `bedsim analyze`).
+flux: {spin_up: 0.5}

@@ -44,7 +44,7 @@ import numpy as np  # noqa: E402
 from bedsim.commands.run import initial_grains, shields  # noqa: E402
 from bedsim.commands.run import load_forcing as make_forcing  # noqa: E402
 from bedsim.core.jit import cycles  # noqa: E402
-from bedsim.driver.simulation import Simulation  # noqa: E402
+from bedsim.driver.simulation import Schedule, Simulation  # noqa: E402
 from bedsim.edge.case import load_case  # noqa: E402
 from report import write_report  # noqa: E402  (scripts/report.py)
 
@@ -69,25 +69,27 @@ def measure(sets, stretch, repeats, warmup, sample_dt=None):
     frame_wall = engine_wall = 0.0
     for _ in range(repeats):
         before = sim.stats_dict()["moving_grain_steps"]
-        wall = 0.0
-        done = 0
-        while done < steps:
-            chunk = min(every, steps - done)
-            t0 = time.perf_counter()
-            c0 = cycles()
-            sim.advance(chunk)
-            engine_cycles += cycles() - c0
-            t1 = time.perf_counter()
+        in_frames = [0.0, 0]  # wall s and cycles spent at the frames
+
+        def frame(in_frames=in_frames):
+            t1, c1 = time.perf_counter(), cycles()
             sim.sample_hiding()  # what `bedsim run` does at every output frame
             sim.contacts_now()
-            t2 = time.perf_counter()
             moving_now = sim.state < 4
             stopped_now = int((moving_now & ~sim.vel.any(axis=1)).sum())
             stopped.append(stopped_now / max(int(moving_now.sum()), 1))
-            engine_wall += t1 - t0
-            frame_wall += t2 - t1
-            wall += t2 - t0
-            done += chunk
+            in_frames[0] += time.perf_counter() - t1
+            in_frames[1] += cycles() - c1
+
+        # the driver's own schedule: frames every output_interval, no flushes
+        schedule = Schedule(total=sim.step + steps, frame_every=every, bin_every=steps,
+                            flush_frames=2**62)
+        t0, c0 = time.perf_counter(), cycles()
+        sim.run(schedule, on_frame=frame)
+        wall = time.perf_counter() - t0
+        engine_cycles += cycles() - c0 - in_frames[1]
+        engine_wall += wall - in_frames[0]
+        frame_wall += in_frames[0]
         rates.append(stretch / wall)
         moving.append((sim.stats_dict()["moving_grain_steps"] - before) / steps / len(sim.radius))
     counts = {k: v - stats0[k] for k, v in sim.stats_dict().items()}
@@ -98,7 +100,8 @@ def measure(sets, stretch, repeats, warmup, sample_dt=None):
     return dict(n=len(sim.radius), tau=shields(case, forcing, d50), rate=statistics.median(rates),
                 rates=rates, moving=float(np.mean(moving)), counts=counts, shares=shares,
                 grain_steps=statistics.median(rates) / sim.dt * len(sim.radius), dt=sim.dt,
-                fixed=int(grains.fixed.sum()), wall=total, stopped=float(np.mean(stopped)))
+                fixed=int(grains.fixed.sum()), wall=total, stopped=float(np.mean(stopped)),
+                budget=sim.momentum_budget(), simulated=sim.time)
 
 
 def whole_run(sets=()):
@@ -258,7 +261,25 @@ def main():
         a = base["counts"][key] / max(1, base["counts"]["moving_grain_steps"])
         b = deep["counts"][key] / max(1, deep["counts"]["moving_grain_steps"])
         lines.append(f"| {key} | {a:.3g} | {b:.3g} |")
+    lines += momentum_lines(base)
     write_report(args.out, lines)
+
+
+def momentum_lines(r):
+    """The momentum ledger of the paper-size bed over all it simulated
+    (warm-up and stretches), per source (docs/engine.md, "The momentum ledger")."""
+    b = r["budget"]
+    lines = ["", f"Momentum ledger of the paper-size bed over its {r['simulated']:.3g} simulated s "
+             "(solid momentum p = sum rho_s G v of the unfixed grains; impulses in N s, each "
+             "booked from its own force or impulse). Unaccounted (change of p minus the sum "
+             f"of the sources, over the magnitude of the drag's impulse): "
+             f"**{b['unaccounted_relative']:.2e}**.", "",
+             "| source | x | y | z |", "|---|---:|---:|---:|"]
+    rows = list(b["sources"].items()) + [("change of p", b["change"]),
+                                         ("unaccounted", b["unaccounted"])]
+    for name, v in rows:
+        lines.append(f"| {name} | {v[0]:.4g} | {v[1]:.4g} | {v[2]:.4g} |")
+    return lines
 
 
 if __name__ == "__main__":

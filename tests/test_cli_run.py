@@ -136,3 +136,26 @@ def test_series_too_short_exits_2_before_writing(tmp_path):
     assert "forcing.file" in res.stderr and "u.csv" in res.stderr
     assert len(res.stderr.strip().splitlines()) <= 3 and "Traceback" not in res.stderr
     assert not (tmp_path / "r.nc").exists()
+
+
+@pytest.mark.slow
+def test_spin_up_and_momentum_ledger_are_in_the_run_file(tmp_path):
+    from bedsim.analysis.summary import load_run, run_row
+
+    (tmp_path / "c.yaml").write_text(CASE)
+    res = bedsim("run", tmp_path / "c.yaml", "-o", tmp_path / "r.nc", "--set",
+                 "flux.spin_up=0.02")
+    assert res.returncode == 0, res.stderr
+    with xr.open_dataset(tmp_path / "r.nc") as ds:
+        assert ds.attrs["spin_up"] == 0.02
+        phi = ds["phi_s"].values
+        # bins [0, 0.01) and [0.01, 0.02) are the spin-up; the three after it count
+        assert ds.attrs["phi_s_mean"] == pytest.approx(phi[2:].mean(), rel=1e-12)
+        assert ds.attrs["phi_s_mean"] != pytest.approx(phi.mean(), rel=1e-6)
+        assert 0.0 <= ds.attrs["momentum_unaccounted"] < 1e-9
+        assert len(ds.attrs["momentum_change"]) == 3
+        drag = ds.attrs["momentum_source_drag"]
+        assert len(drag) == 3 and drag[0] > 0.0  # the flow pushes downstream
+    row = run_row(load_run(tmp_path / "r.nc"))
+    assert row["spin_up_s"] == 0.02
+    assert row["phi_s_mean"] == pytest.approx(phi[2:].mean(), rel=1e-12)

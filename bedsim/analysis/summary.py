@@ -35,6 +35,7 @@ import xarray as xr
 import yaml
 
 from bedsim.edge.errors import InputError
+from bedsim.io.netcdf import after_spin_up
 
 SUMMARY_FILE = "summary.csv"
 PROVENANCE_FILE = "analysis.yaml"
@@ -54,8 +55,9 @@ COLUMNS = (
     "n_fixed",               # of which fixed
     "duration_s",            # last frame time minus first [s]
     "n_flux_bins",           # flux bins on file
-    "q_mean_m2_s",           # mean net flux per unit width over the bins [m2/s]
-    "phi_s_mean",            # mean of phi_s over the bins (Eq. 52) [1]
+    "spin_up_s",             # start left out of q_mean_m2_s and phi_s_mean [s]
+    "q_mean_m2_s",           # mean net flux per unit width over the bins after spin_up_s [m2/s]
+    "phi_s_mean",            # mean of phi_s over the bins after spin_up_s (Eq. 52) [1]
     "n_moving_mean",         # free grains in states 1-3, mean over frames
     "fraction_moving_mean",  # the same over the number of free grains [1]
     "hiding_median",         # median hiding ratio (U_r/U_0)^2 of free grains [1]
@@ -108,7 +110,9 @@ class RunData:
     (n_frames, n_particles) flags 1..5; ``diameter``, ``hiding``, ``fixed``:
     (n_particles,) [m], [1], bool; ``flux_time``, ``flux``, ``phi_s``:
     (n_bins,) [s] (end of each bin), [m2/s], [1]; ``forcing``: the
-    ``forcing`` mapping of the stored case.
+    ``forcing`` mapping of the stored case; ``spin_up`` [s]: the start the
+    means leave out (the ``spin_up`` attribute; 0 for files written before
+    it existed).
     """
 
     file: str
@@ -125,6 +129,7 @@ class RunData:
     d50: float
     tau_star: float
     forcing: dict
+    spin_up: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -222,7 +227,8 @@ def load_run(path) -> RunData:
         hiding=_array(ds, "hiding"), flux_time=_array(ds, "flux_time"),
         flux=_array(ds, "flux"), phi_s=_array(ds, "phi_s"),
         d50=_float_attr(ds, name, "d50"), tau_star=_float_attr(ds, name, "tau_star"),
-        forcing=dict(case.get("forcing") or {}))
+        forcing=dict(case.get("forcing") or {}),
+        spin_up=_float_attr(ds, name, "spin_up") if "spin_up" in ds.attrs else 0.0)
 
 
 def load_tilt(path) -> TiltData:
@@ -435,6 +441,7 @@ def run_row(run: RunData) -> dict:
     moving = (run.state <= _MOVING_MAX_STATE) & free[None, :]
     n_moving = finite_mean(moving.sum(axis=1))
     u = _finite(run.u_forcing)
+    window = after_spin_up(run.flux_time, run.time[0], run.spin_up)
     return {
         "name": run.name,
         "file": shown_path(run.file),
@@ -448,8 +455,9 @@ def run_row(run: RunData) -> dict:
         "n_fixed": int(run.diameter.size - n_free),
         "duration_s": float(run.time[-1] - run.time[0]),
         "n_flux_bins": int(run.flux.size),
-        "q_mean_m2_s": finite_mean(run.flux),
-        "phi_s_mean": finite_mean(run.phi_s),
+        "spin_up_s": run.spin_up,
+        "q_mean_m2_s": finite_mean(run.flux[window]),
+        "phi_s_mean": finite_mean(run.phi_s[window]),
         "n_moving_mean": n_moving,
         "fraction_moving_mean": n_moving / n_free if n_free else math.nan,
         "hiding_median": finite_median(run.hiding[free]),

@@ -17,7 +17,7 @@ from bedsim.core.forcing import Forcing, make_forcing
 from bedsim.core.records import Grains
 from bedsim.driver.simulation import Schedule, Simulation
 from bedsim.io.forcing_files import read_series
-from bedsim.io.netcdf import RunWriter, grains_from_file, provenance_attrs
+from bedsim.io.netcdf import RunWriter, after_spin_up, grains_from_file, provenance_attrs
 
 
 def grains_from_scene(case) -> Grains:
@@ -70,6 +70,16 @@ def phi_scale(case, d50):
     return math.sqrt(max(s - 1.0, 0.0) * case.gravity.g * d50**3)
 
 
+def momentum_attrs(budget):
+    """The run file's attributes of the momentum ledger
+    (:meth:`Simulation.momentum_budget`): the relative remainder, the change
+    and each source's impulse as (x, y, z) [N s]."""
+    attrs = {"momentum_unaccounted": budget["unaccounted_relative"],
+             "momentum_change": budget["change"]}
+    attrs.update({f"momentum_source_{name}": v for name, v in budget["sources"].items()})
+    return attrs
+
+
 def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None):
     """Run the case and write the run file; returns the :class:`Simulation`."""
     forcing = load_forcing(case)
@@ -81,12 +91,15 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
                              title=f"bedsim run '{case.name}'")
     attrs["tau_star"] = float(tau)
     attrs["phi_s_mean"] = float("nan")
+    attrs["spin_up"] = float(case.flux.spin_up)
+    attrs["momentum_unaccounted"] = float("nan")
     attrs["u_bar"] = float(forcing.u_bar)
     attrs["u_star"] = float(forcing.ustar)
     writer = RunWriter(out_path, diameter=grains.diameter, fixed=grains.fixed.astype(np.int8),
                        attrs=attrs, flush_frames=case.output.flush_frames)
     sim.classify()
-    fluxes = []
+    t_start = sim.time
+    ends, fluxes = [], []
 
     def frame():
         sim.sample_hiding()
@@ -94,13 +107,16 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
                          forcing.at_inlet(sim.time), sim.xu)
 
     def flux_bin(t_end, q):
+        ends.append(t_end)
         fluxes.append(q)
         writer.add_flux(t_end, q, q / scale if scale > 0 else float("nan"))
 
     def flush():
-        mean = float(np.mean(fluxes)) / scale if fluxes and scale > 0 else float("nan")
+        window = np.asarray(fluxes)[after_spin_up(ends, t_start, case.flux.spin_up)]
+        mean = float(np.mean(window)) / scale if window.size and scale > 0 else float("nan")
         extra = {"phi_s_mean": mean, "steps_done": int(sim.step)}
         extra.update({f"stat_{k}": v for k, v in sim.stats_dict().items()})
+        extra.update(momentum_attrs(sim.momentum_budget()))
         writer.flush(sim.hiding_ratio(), extra)
 
     frame()

@@ -112,26 +112,31 @@ def constrained_accel(force, vel, normals, dinv, k, mn, mt, acc, lam):
 
 @jit
 def remove_normal_velocity(vel, normals, k):
-    """``V <- V - N (N^T N)^-1 N^T V``: the velocity tangent to every support."""
+    """``V <- V - N (N^T N)^-1 N^T V``: the velocity tangent to every support.
+    Returns the part removed, ``(dx, dy, dz)`` [units of ``vel``]."""
     if k == 0:
-        return
+        return 0.0, 0.0, 0.0
     v1 = vel[0] * normals[0, 0] + vel[1] * normals[0, 1] + vel[2] * normals[0, 2]
-    if k == 1:
-        for q in range(3):
-            vel[q] -= v1 * normals[0, q]
-        return
-    g12 = (normals[0, 0] * normals[1, 0] + normals[0, 1] * normals[1, 1]
-           + normals[0, 2] * normals[1, 2])
-    det = 1.0 - g12 * g12
-    v2 = vel[0] * normals[1, 0] + vel[1] * normals[1, 1] + vel[2] * normals[1, 2]
-    if det < 1e-10:
-        for q in range(3):
-            vel[q] -= v1 * normals[0, q]
-        return
-    a1 = (v1 - g12 * v2) / det
-    a2 = (v2 - g12 * v1) / det
-    for q in range(3):
-        vel[q] -= a1 * normals[0, q] + a2 * normals[1, q]
+    a1 = v1
+    a2 = 0.0
+    if k == 2:
+        g12 = (normals[0, 0] * normals[1, 0] + normals[0, 1] * normals[1, 1]
+               + normals[0, 2] * normals[1, 2])
+        det = 1.0 - g12 * g12
+        v2 = vel[0] * normals[1, 0] + vel[1] * normals[1, 1] + vel[2] * normals[1, 2]
+        if det >= 1e-10:
+            a1 = (v1 - g12 * v2) / det
+            a2 = (v2 - g12 * v1) / det
+    if a2 == 0.0:  # one support (or a collinear pair: the first)
+        d0, d1, d2 = a1 * normals[0, 0], a1 * normals[0, 1], a1 * normals[0, 2]
+    else:
+        d0 = a1 * normals[0, 0] + a2 * normals[1, 0]
+        d1 = a1 * normals[0, 1] + a2 * normals[1, 1]
+        d2 = a1 * normals[0, 2] + a2 * normals[1, 2]
+    vel[0] -= d0
+    vel[1] -= d1
+    vel[2] -= d2
+    return d0, d1, d2
 
 
 @jit

@@ -43,12 +43,15 @@ Params = namedtuple("Params", [
     "direct",       # 1: every shortcut off
     "rest_speed",   # [m/s]
     "r_max",        # largest grain radius [m]
+    "planted_sink",  # tests only: fraction of the velocity each binary impact drops
+                     # without booking it in the momentum ledger (0 in every run)
 ])
 
 
-def make_params(case, *, d50, r_max, forcing):
+def make_params(case, *, d50, r_max, forcing, planted_sink=0.0):
     """Engine parameters from a validated case, the bed's D50 [m], its largest
-    radius [m] and the sampled :class:`bedsim.forcing.Forcing`."""
+    radius [m] and the sampled :class:`bedsim.forcing.Forcing`.
+    ``planted_sink`` is for the test of the momentum ledger only."""
     tilt = math.radians(case.gravity.tilt_deg)
     g = case.gravity.g
     phys = case.physics
@@ -83,4 +86,5 @@ def make_params(case, *, d50, r_max, forcing):
         direct=int(case.engine.direct),
         rest_speed=case.engine.rest_speed,
         r_max=float(r_max),
+        planted_sink=float(planted_sink),
     )

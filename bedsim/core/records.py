@@ -81,6 +81,8 @@ Flow = namedtuple("Flow", [
 Ledger = namedtuple("Ledger", [
     "crossing",  # (1,) float64 [m3] net grain volume through x = L since last taken
     "stats",     # (N_COUNTERS,) int64 event counters, then phase cycle counters
+    "impulse",   # (N_SOURCES, 3) float64 [N s] impulse of each source on the grains'
+                 # momentum since the start (bedsim.core.step.momentum)
 ])
 """What a step accumulates for the driver."""
 
@@ -93,7 +95,12 @@ Scratch = namedtuple("Scratch", [
     "fac",   # (ns,) float64 wake factor of each slice
     "mk",    # (ns,) int64 wake maker of each slice
     "rt",    # (ns,) float64 l_d / h_p of each slice's maker
-    "work",  # (11, 3) float64 RK4 stages: 4 accelerations, 4 velocities, state, velocity, force
+    "work",  # (12, 3) float64 RK4 stages: 4 accelerations, 4 velocities, state, velocity,
+             # force, tangential acceleration
+    "imp",   # (2, N_SOURCES, 3) float64 [N s] impulses of the leg that ends in the event
+             # loop's state (x1, v1) [0] and in its trial state (xs, vs) [1]
+    "pend",  # (N_SOURCES, 3) float64 [N s] impulses of the moving grain's step so far,
+             # booked into the ledger when the step is written back
 ])
 """Buffers one grain's work needs, reused from grain to grain."""
 

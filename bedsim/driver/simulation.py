@@ -32,7 +32,7 @@ from bedsim.core.neighbours import allocate, cell_size, fill
 from bedsim.core.params import make_params
 from bedsim.core.records import Flow, GrainArrays, Grains, Grid, Ledger, Verdicts
 from bedsim.core.state import NONE, RESTING, STALE
-from bedsim.core.step import diagnostics, loop
+from bedsim.core.step import diagnostics, loop, momentum
 
 
 @dataclass(frozen=True)
@@ -66,12 +66,15 @@ class Simulation:
     grains : :class:`bedsim.core.records.Grains`
     forcing : :class:`bedsim.core.forcing.Forcing`
     d50 : float, median diameter by volume [m] (sets the wake search and tau*)
+    planted_sink : float, for the momentum ledger's test only: the fraction of
+        its velocity a grain loses, unbooked, at each binary impact (0)
 
     The arrays of :attr:`grains` and :attr:`verdicts` are also attributes
     (``pos``, ``vel``, ``state``, ...), the same objects.
     """
 
-    def __init__(self, case, grains: Grains, forcing: Forcing, d50: float):
+    def __init__(self, case, grains: Grains, forcing: Forcing, d50: float, *,
+                 planted_sink: float = 0.0):
         n = len(grains.diameter)
         self.case = case
         self.forcing = forcing
@@ -90,7 +93,8 @@ class Simulation:
             sup=np.full((n, 2), NONE, dtype=np.int64),
             xu=pos[:, 0].copy(),
         )
-        self.prm = make_params(case, d50=self.d50, r_max=float(radius.max()), forcing=forcing)
+        self.prm = make_params(case, d50=self.d50, r_max=float(radius.max()), forcing=forcing,
+                               planted_sink=planted_sink)
         area, zeta = slice_areas(case.wake.slices)
         self.flow = Flow(useries=forcing.u, zeta=zeta, area=area)
         ns = len(zeta)
@@ -103,9 +107,11 @@ class Simulation:
             # when each resting grain was last looked at, and its contacts then
             looked=np.full((n, 2 + MAX_CONTACTS), -10, dtype=np.int64),
         )
-        # event counters, then phase cycles
+        # event counters, then phase cycles; the impulse of each momentum source
         self.ledger = Ledger(crossing=np.zeros(1),
-                             stats=np.zeros(diagnostics.N_COUNTERS, dtype=np.int64))
+                             stats=np.zeros(diagnostics.N_COUNTERS, dtype=np.int64),
+                             impulse=np.zeros((momentum.N_SOURCES, 3)))
+        self._p0 = self.momentum()
         self.ur2_sum = np.zeros(n)
         self.u02_sum = np.zeros(n)
         self.hiding_samples = 0
@@ -251,6 +257,28 @@ class Simulation:
     def stats_dict(self):
         """The engine's event counters by name (deterministic)."""
         return {name: int(self.stats[k]) for k, name in enumerate(diagnostics.STAT_NAMES)}
+
+    def momentum(self):
+        """The grains' momentum ``p = sum rho_s G v`` [N s] (3,): the solid's
+        alone, over the unfixed grains."""
+        m = self.prm.rho_s * self.vol * ~self.fixed
+        return m @ self.vel
+
+    def momentum_budget(self):
+        """The momentum ledger since the simulation began: ``change`` (the
+        change of :meth:`momentum`), ``sources`` (name -> impulse, each (3,)
+        [N s], booked by the engine from its own force or impulse),
+        ``unaccounted`` (change minus the sum of the sources) and
+        ``unaccounted_relative`` (its magnitude over that of the drag's
+        impulse; NaN while the drag gave none)."""
+        change = self.momentum() - self._p0
+        imp = self.ledger.impulse
+        left = change - imp.sum(axis=0)
+        drag = float(np.linalg.norm(imp[momentum.SRC_DRAG]))
+        return {"change": change, "unaccounted": left,
+                "sources": {name: imp[k].copy() for k, name in enumerate(momentum.SOURCE_NAMES)},
+                "unaccounted_relative": float(np.linalg.norm(left)) / drag if drag > 0
+                else float("nan")}
 
     def phase_cycles(self):
         """CPU cycles spent in each phase of the step, by name (machine-

@@ -216,6 +216,16 @@ class RunWriter:
         self._flux.clear()
 
 
+def after_spin_up(flux_time, start, spin_up):
+    """Which flux bins the run's means take: (n_bins,) bool, True for the bins
+    that begin ``spin_up`` [s] or more after ``start`` (the first frame's
+    time [s]); ``flux_time`` (n_bins,) holds the bins' ends [s]. Bin edges
+    are whole steps, so an edge within 1 ns of the end of the spin-up is on it."""
+    ends = np.asarray(flux_time, dtype=float)
+    begins = np.concatenate([[float(start)], ends[:-1]]) if ends.size else ends
+    return begins >= float(start) + float(spin_up) - 1e-9
+
+
 def angle_summary(angle):
     """``pocket_angle_median``, ``pocket_angle_mean`` [degree] and
     ``pocket_angle_count`` over the finite angles (NaN where none)."""

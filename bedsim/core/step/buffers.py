@@ -7,6 +7,7 @@ import numpy as np
 from bedsim.core.contacts import MAX_CONTACTS
 from bedsim.core.jit import jit
 from bedsim.core.records import Scratch
+from bedsim.core.step.momentum import N_SOURCES
 
 CANDIDATES = 8192
 """Neighbour candidates one search can return."""
@@ -21,4 +22,5 @@ def make_scratch(ns):
     return Scratch(np.empty(CANDIDATES, dtype=np.int64), np.empty(WAKE_CANDIDATES, dtype=np.int64),
                    np.empty(MAX_CONTACTS, dtype=np.int64), np.empty((MAX_CONTACTS, 3)),
                    np.empty(MAX_CONTACTS), np.empty(ns), np.empty(ns, dtype=np.int64),
-                   np.empty(ns), np.empty((11, 3)))
+                   np.empty(ns), np.empty((12, 3)),
+                   np.zeros((2, N_SOURCES, 3)), np.zeros((N_SOURCES, 3)))

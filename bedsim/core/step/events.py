@@ -15,6 +15,7 @@ from bedsim.core.jit import jit
 from bedsim.core.neighbours import gather
 from bedsim.core.state import FLOOR, NONE
 from bedsim.core.step.integrate import hermite, path_point, settle_on_supports
+from bedsim.core.step.momentum import clear, copy_into
 from bedsim.core.step.supports import holds_value
 
 TOUCHING_SLOTS = 8
@@ -78,10 +79,12 @@ def exact_contact(j, x0, v0, t, s_col, ctx, xs, vs, x1, v1, lam):
     from rest), the contact is located again on exact states, by bisection
     in ``(0, s_col)``, to a gap in ``[0, tol)``, so that no push-out along
     the new normal can drive the grain into a third one. Returns the
-    contact time."""
+    contact time. The leg's impulses go with its state: those of (x1, v1)
+    in ``ctx.scr.imp[0]``, of the trial state (xs, vs) in ``ctx.scr.imp[1]``."""
     g = ctx.grains
     prm = ctx.prm
-    path_point(x0, v0, t, s_col, ctx, x1, v1, lam)
+    imp = ctx.scr.imp
+    path_point(x0, v0, t, s_col, ctx, x1, v1, lam, imp[0])
     r = g.radius[ctx.i]
     if surface_gap(x1, r, j, g.pos, g.radius, prm.length, prm.width) >= 0.0:
         return s_col
@@ -89,7 +92,7 @@ def exact_contact(j, x0, v0, t, s_col, ctx, xs, vs, x1, v1, lam):
     hi = s_col
     for _it in range(60):
         s = 0.5 * (lo + hi)
-        path_point(x0, v0, t, s, ctx, xs, vs, lam)
+        path_point(x0, v0, t, s, ctx, xs, vs, lam, imp[1])
         gap = surface_gap(xs, r, j, g.pos, g.radius, prm.length, prm.width)
         if gap < 0.0:
             hi = s
@@ -98,6 +101,7 @@ def exact_contact(j, x0, v0, t, s_col, ctx, xs, vs, x1, v1, lam):
         for q in range(3):
             x1[q] = xs[q]
             v1[q] = vs[q]
+        copy_into(imp[0], imp[1])
         if gap < prm.tol or hi - lo < 1e-13 * prm.dt:
             return s
     # not bracketed to the tolerance (it cannot happen while the leg starts
@@ -106,6 +110,7 @@ def exact_contact(j, x0, v0, t, s_col, ctx, xs, vs, x1, v1, lam):
         for q in range(3):
             x1[q] = x0[q]
             v1[q] = v0[q]
+        clear(imp[0])
     return lo
 
 
@@ -250,16 +255,20 @@ def locate_loss(x0, v0, t, h, lmin_h, ctx, xs, vs, x1, v1, lam):
     superlinear where ``lmin`` is smooth; a point within 1 % of the
     bracket's width from an end is moved to that distance, so the bracket
     shrinks at least to 99 % per sample. Every sample is an exact path
-    point (:func:`bedsim.core.step.integrate.path_point`)."""
+    point (:func:`bedsim.core.step.integrate.path_point`); the impulses go
+    with the states, as in :func:`exact_contact`."""
     prm = ctx.prm
+    imp = ctx.scr.imp
     for q in range(3):
         xs[q] = x0[q]
         vs[q] = v0[q]
-    flo = settle_on_supports(xs, vs, t, ctx, lam)
+    clear(imp[1])
+    flo = settle_on_supports(xs, vs, t, ctx, lam, imp[1])
     if not flo > 0.0:
         for q in range(3):
             x1[q] = xs[q]
             v1[q] = vs[q]
+        copy_into(imp[0], imp[1])
         return 0.0
     lo = 0.0
     hi = h
@@ -271,13 +280,14 @@ def locate_loss(x0, v0, t, h, lmin_h, ctx, xs, vs, x1, v1, lam):
         w = hi - lo
         mid = hi - fhi * w / (fhi - flo)
         mid = min(max(mid, lo + 0.01 * w), hi - 0.01 * w)
-        f = path_point(x0, v0, t, mid, ctx, xs, vs, lam)
+        f = path_point(x0, v0, t, mid, ctx, xs, vs, lam, imp[1])
         if f < 0.0:
             hi = mid
             fhi = f
             for q in range(3):
                 x1[q] = xs[q]
                 v1[q] = vs[q]
+            copy_into(imp[0], imp[1])
             if side == -1:
                 flo *= 0.5
             side = -1

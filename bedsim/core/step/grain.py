@@ -40,6 +40,7 @@ from bedsim.core.step.forces import grain_force
 from bedsim.core.step.impacts import JAMMED, MAX_PARTNERS, REBOUND, REFUSED, RESTS, impact
 from bedsim.core.step.integrate import onto_supports, rk4, settle_on_supports
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE, invalidate_around, invalidate_wake
+from bedsim.core.step.momentum import SRC_FALLBACK, SRC_REST, add_into, book, clear
 from bedsim.core.step.rest import come_to_rest, try_rest
 from bedsim.core.step.supports import holds_value, resting_contacts, select_supports
 from bedsim.core.wake import wake_candidates
@@ -76,6 +77,8 @@ def stop_in_place(i, cause, t, w):
     the jam in ``stats[cause]`` (``STAT_JAMS`` or ``STAT_EVENT_CAP``)."""
     g = w.grains
     w.ledger.stats[cause] += 1
+    # the step's own impulses (w.scr.pend) are dropped with its motion
+    book(w.ledger.impulse, SRC_FALLBACK, -w.prm.rho_s * g.vol[i], g.vel[i])
     for q in range(3):
         g.vel[i, q] = 0.0
     if not try_rest(i, t, g, w.verdicts, w.grid, w.flow, w.prm, w.slack, w.scr, w.ledger.stats):
@@ -146,7 +149,7 @@ def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, force, best
             return -1
     for s in range(n):
         sups[s] = scr.idx[best[s]]
-    onto_supports(i, x0, v0, sups, n, g, prm, scr.nrm)
+    onto_supports(i, x0, v0, sups, n, g, prm, scr.nrm, scr.pend)
     return n
 
 
@@ -180,10 +183,12 @@ def finish_step(i, t, x_start, x0, v0, sups, k, w):
     for s in range(2):
         g.sup[i, s] = sups[s] if s < k else NONE
     g.state[i] = 1 + k
+    add_into(w.ledger.impulse, w.scr.pend)
     wrap_and_count(i, x_start, g, prm, w.ledger.crossing)
     vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
     if vmag < prm.rest_speed and try_rest(i, t + prm.dt, g, w.verdicts, w.grid, w.flow, prm,
                                           w.slack, w.scr, w.ledger.stats):
+        book(w.ledger.impulse, SRC_REST, -prm.rho_s * g.vol[i], v0)
         return
     if vmag < prm.rest_speed:
         # slow grains can carry resting neighbours (resting_contacts)
@@ -198,9 +203,9 @@ def integrate_leg(x0, v0, tt, h, ctx, x1, v1, xs, vs, lam):
     ``ctx``: RK4, projected onto the supports, into (x1, v1), cut short where
     a support lets go. Returns the leg's length [s], or -1 for a degenerate
     support pair (nothing integrated)."""
-    if not rk4(x0, v0, tt, h, ctx, x1, v1, lam):
+    if not rk4(x0, v0, tt, h, ctx, x1, v1, lam, ctx.scr.imp[0]):
         return -1.0
-    lmin = settle_on_supports(x1, v1, tt + h, ctx, lam)
+    lmin = settle_on_supports(x1, v1, tt + h, ctx, lam, ctx.scr.imp[0])
     if ctx.k > 0 and lmin < 0.0:
         return locate_loss(x0, v0, tt, h, lmin, ctx, xs, vs, x1, v1, lam)
     return h
@@ -223,10 +228,11 @@ def blocked_again(s_col, j_col, last_zero, forced, vstart, prm):
 
 
 @jit
-def ends_step(outcome, i, t, x_start, x0, kt, w):
+def ends_step(outcome, i, t, x_start, x0, v0, kt, w):
     """Carry out an impact's outcome that ends grain ``i``'s step: refused
     (nothing written back), jammed (stopped where the step began) or come
-    to rest at ``x0`` on its ``kt`` contacts. Returns whether it ended."""
+    to rest at ``x0`` (from ``v0``) on its ``kt`` contacts. Returns whether
+    it ended."""
     if outcome == REFUSED:
         return True  # nothing was written back: the grain stays as it was
     if outcome == JAMMED:
@@ -235,6 +241,8 @@ def ends_step(outcome, i, t, x_start, x0, kt, w):
     if outcome == RESTS:
         g = w.grains
         g.pos[i, :] = x0
+        add_into(w.ledger.impulse, w.scr.pend)
+        book(w.ledger.impulse, SRC_REST, -w.prm.rho_s * g.vol[i], v0)
         wrap_and_count(i, x_start, g, w.prm, w.ledger.crossing)
         come_to_rest(i, kt, g, w.verdicts, w.grid, w.flow, w.prm, w.slack, w.scr,
                      w.ledger.stats)
@@ -266,6 +274,7 @@ def advance(i, t, w):
     forced = NONE
     zero_loss = False  # the last leg lost a support at its start
     stats[STAT_MOVING_STEPS] += 1
+    clear(scr.pend)
     c0 = cycles()
     if vstart < prm.rest_speed:
         # a slow grain is a contact of its resting neighbours where it starts
@@ -314,13 +323,15 @@ def advance(i, t, w):
             else:
                 x1[:] = x0
                 v1[:] = v0
+                clear(scr.imp[0])
             h -= s_col
             tt += s_col
             x0[:] = x1
             v0[:] = v1
+            add_into(scr.pend, scr.imp[0])
             outcome, n_partners, kt = impact(i, j_col, tt, x0, v0, sups, k, nwc, partners,
                                              n_partners, w)
-            if ends_step(outcome, i, t, x_start, x0, kt, w):
+            if ends_step(outcome, i, t, x_start, x0, v0, kt, w):
                 return
             need_select = need_select or outcome != REBOUND
             stats[PHASE_IMPACT] += cycles() - c2
@@ -335,6 +346,7 @@ def advance(i, t, w):
         zero_loss = s_loss == 0.0
         x0[:] = x1
         v0[:] = v1
+        add_into(scr.pend, scr.imp[0])
         if s_loss < h:
             stats[STAT_LOSSES] += 1
             h -= s_loss

@@ -22,6 +22,13 @@ from bedsim.core.step.diagnostics import STAT_BINARY, STAT_DAMPED, STAT_REBOUNDS
 from bedsim.core.step.events import deepens_overlap
 from bedsim.core.step.forces import grain_force, normal_mass
 from bedsim.core.step.invalidate import invalidate_around
+from bedsim.core.step.momentum import (
+    SRC_BINARY,
+    SRC_IMPACT_REST,
+    SRC_PARTNER,
+    book,
+    book_contact_impulse,
+)
 from bedsim.core.step.rest import load_is_balanced
 from bedsim.core.step.supports import holds_value, resting_contacts
 
@@ -73,13 +80,18 @@ def _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w):
     floor. Returns ``(outcome, n_partners, contacts)``."""
     g, prm, scr, stats = w.grains, w.prm, w.scr, w.ledger.stats
     r = g.radius[i]
+    m_s = prm.rho_s * g.vol[i]
+    m_n = normal_mass(i, g.vol, prm)
     vn = -(v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2])
-    st = stokes_number(prm.rho_s * g.vol[i], vn, prm.mu, reduced(r, rj))
+    st = stokes_number(m_s, vn, prm.mu, reduced(r, rj))
     if k == 0 and st > prm.st_crit:
-        impact_on_rest(v0, n_c, prm.restitution)
+        app = impact_on_rest(v0, n_c, prm.restitution)
+        book_contact_impulse(scr.pend, SRC_IMPACT_REST, m_s, m_n,
+                             m_n * (1.0 + prm.restitution) * app, n_c)
         stats[STAT_REBOUNDS] += 1
         return REBOUND, n_partners, 0
-    impact_on_rest(v0, n_c, 0.0)
+    app = impact_on_rest(v0, n_c, 0.0)
+    book_contact_impulse(scr.pend, SRC_IMPACT_REST, m_s, m_n, m_n * app, n_c)
     stats[STAT_DAMPED] += 1
     if j != FLOOR:
         n_partners = add_partner(j, partners, n_partners)
@@ -101,22 +113,32 @@ def _binary(i, j, v0, n_c, rj, w):
     and ``j``, the same law with the reduced mass; ``j`` keeps only its
     motion along its own supports."""
     g, prm, stats = w.grains, w.prm, w.ledger.stats
+    pend, led = w.scr.pend, w.ledger.impulse
     vel = g.vel
     r = g.radius[i]
+    ms_i, ms_j = prm.rho_s * g.vol[i], prm.rho_s * g.vol[j]
     mi = normal_mass(i, g.vol, prm)
     mj = normal_mass(j, g.vol, prm)
     vj = vel[j].copy()
     vn = -((v0[0] - vj[0]) * n_c[0] + (v0[1] - vj[1]) * n_c[1] + (v0[2] - vj[2]) * n_c[2])
-    st = stokes_number(reduced(prm.rho_s * g.vol[i], prm.rho_s * g.vol[j]), vn, prm.mu,
-                       reduced(r, rj))
+    st = stokes_number(reduced(ms_i, ms_j), vn, prm.mu, reduced(r, rj))
     e_eff = prm.restitution if st > prm.st_crit else 0.0
-    binary_impact(v0, vj, n_c, mi, mj, e_eff)
+    app = binary_impact(v0, vj, n_c, mi, mj, e_eff)
+    # one contact impulse, on i along n_c and on j against it
+    jn = (1.0 + e_eff) * app * mi * mj / (mi + mj)
+    book_contact_impulse(pend, SRC_BINARY, ms_i, mi, jn, n_c)
+    book_contact_impulse(led, SRC_BINARY, ms_j, mj, -jn, n_c)
     # j stands still while this grain moves (sequential update):
     # no approach toward where it is now
     vn_i = v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2]
     if vn_i < 0.0:
         for q in range(3):
             v0[q] -= vn_i * n_c[q]
+        book(pend, SRC_PARTNER, -ms_i * vn_i, n_c)
+    if prm.planted_sink > 0.0:
+        # a test's deliberate, unbooked loss (the ledger must report it)
+        for q in range(3):
+            v0[q] *= 1.0 - prm.planted_sink
     kj = g.state[j] - 1
     if kj > 0:
         sj = np.empty(2, dtype=np.int64)
@@ -124,7 +146,10 @@ def _binary(i, j, v0, n_c, rj, w):
         nj = np.empty((2, 3))
         for s in range(kj):
             support_normal(g.pos[j], rj, sj[s], g.pos, g.radius, prm.length, prm.width, nj, s)
-        remove_normal_velocity(vj, nj, kj)
+        d0, d1, d2 = remove_normal_velocity(vj, nj, kj)
+        led[SRC_PARTNER, 0] -= ms_j * d0
+        led[SRC_PARTNER, 1] -= ms_j * d1
+        led[SRC_PARTNER, 2] -= ms_j * d2
     slow_before = (vel[j, 0] ** 2 + vel[j, 1] ** 2 + vel[j, 2] ** 2
                    < prm.rest_speed * prm.rest_speed)
     for q in range(3):
