@@ -85,6 +85,14 @@ def main():
     for c, r in rows.items():
         lines.append(f"| {c} | {med(r['cold'], 'process'):.1f} | {med(r['warm'], 'process'):.1f}"
                      f" | {med(r['warm'], 'paper_mixed'):.2f} | {med(r['warm'], 'demo'):.2f} |")
+    lines += ["", "Each round (seconds: cold and warm process, paper and demo stepping):",
+              "", "| round | " + " | ".join(str(c) for c in rows) + " |",
+              "|---|" + "---|" * len(rows)]
+    for k in range(args.rounds):
+        cells = [" / ".join(f"{rows[c][w][k][key]:.1f}" for w, key in
+                            (("cold", "process"), ("warm", "process"), ("warm", "paper_mixed"),
+                             ("warm", "demo"))) for c in rows]
+        lines.append(f"| {k + 1} | " + " | ".join(cells) + " |")
     write_report(args.out, lines)
 
 
