@@ -287,10 +287,12 @@ def _slice_velocity(u, u_bar, fac_k, maker_k, vel, wake_on):
 
 
 @jit
-def drag_force(u, v, r, fac, maker, vel, area, rho_f, mu, u_bar, wake_on, curve, cd_const, force):
+def drag_force(u, v, r, fac, maker, vel, area, prm, force):
     """Drag ``force`` (3,) [N] on a grain of radius ``r`` moving at ``v`` (3,)
-    in the local forcing velocity ``u`` [m/s]. Returns ``U_r^2`` (Eq. 4, the
-    area-weighted mean square of the slice velocities) [m2/s2]."""
+    in the local forcing velocity ``u`` [m/s], with the fluid, drag curve and
+    wake switch of ``prm``. Returns ``U_r^2`` (Eq. 4, the area-weighted mean
+    square of the slice velocities) [m2/s2]."""
+    rho_f, mu, u_bar, wake_on = prm.rho_f, prm.mu, prm.u_bar, prm.wake_on
     ns = area.shape[0]
     total = 0.0
     w2sum = 0.0
@@ -302,7 +304,7 @@ def drag_force(u, v, r, fac, maker, vel, area, rho_f, mu, u_bar, wake_on, curve,
         ur2 += uk * uk * area[k]
         total += area[k]
     re = rho_f * 2.0 * r * math.sqrt(w2sum / total) / mu
-    cd = drag_coefficient(re, curve, cd_const)
+    cd = drag_coefficient(re, prm.curve, prm.cd_const)
     coef = 0.5 * rho_f * cd * r * r
     force[0] = 0.0
     force[1] = 0.0

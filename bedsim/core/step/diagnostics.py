@@ -110,8 +110,7 @@ def sample_hiding(t, g, grid, flow, prm, ur2_sum, u02_sum, old, was_static, buri
         if prm.wake_on:
             nwc = max(0, wake_candidates(i, pos[i], radius[i], 0.0, g, grid, prm, cand, wc))
         wake_factors(pos[i], radius[i], wc, nwc, g, flow, prm, scr.fac, scr.mk, scr.rt)
-        ur2 = drag_force(u, g.vel[i], radius[i], scr.fac, scr.mk, g.vel, flow.area, prm.rho_f,
-                         prm.mu, prm.u_bar, prm.wake_on, prm.curve, prm.cd_const, force)
+        ur2 = drag_force(u, g.vel[i], radius[i], scr.fac, scr.mk, g.vel, flow.area, prm, force)
         ur2_sum[i] += ur2
     for i in range(n):
         for q in range(3):

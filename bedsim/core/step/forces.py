@@ -43,8 +43,7 @@ def drag_and_weight(i, u, v, fac, mk, g, flow, prm, force):
     (3,); returns ``U_r^2`` [m2/s2] (Eq. 4)."""
     ur2 = u * u
     if prm.drag_on:
-        ur2 = drag_force(u, v, g.radius[i], fac, mk, g.vel, flow.area, prm.rho_f, prm.mu,
-                         prm.u_bar, prm.wake_on, prm.curve, prm.cd_const, force)
+        ur2 = drag_force(u, v, g.radius[i], fac, mk, g.vel, flow.area, prm, force)
     else:
         force[0] = 0.0
         force[1] = 0.0
