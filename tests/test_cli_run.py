@@ -90,6 +90,7 @@ def test_killed_run_keeps_its_flushed_frames(tmp_path):
     case = tmp_path / "long.yaml"
     case.write_text(CASE.replace("duration: 0.05", "duration: 50.0"))
     out = tmp_path / "long.nc"
+    part = tmp_path / "long.nc.part"
     log = open(tmp_path / "stderr.txt", "w")
     proc = subprocess.Popen([sys.executable, "-m", "bedsim", "run", str(case), "-o", str(out)],
                             stdout=subprocess.DEVNULL, stderr=log)
@@ -99,9 +100,9 @@ def test_killed_run_keeps_its_flushed_frames(tmp_path):
         while time.time() < deadline:
             time.sleep(1.0)
             assert proc.poll() is None, (tmp_path / "stderr.txt").read_text()
-            if out.exists():
+            if part.exists():
                 try:  # netCDF4 directly: no file cache between attempts
-                    with netCDF4.Dataset(out) as ds:
+                    with netCDF4.Dataset(part) as ds:
                         env_frames = len(ds.dimensions["time"])
                 except Exception:  # caught mid-flush: try again
                     continue
@@ -112,10 +113,22 @@ def test_killed_run_keeps_its_flushed_frames(tmp_path):
         proc.wait()
         log.close()
     assert env_frames >= 7, f"{env_frames} frames readable after 240 s"
-    with xr.open_dataset(out) as ds:
+    assert not out.exists()  # a killed run never takes the final name
+    with xr.open_dataset(part) as ds:
         n = ds.sizes["time"]
         assert n >= env_frames and n % 3 == 0  # whole flushes of 3 frames (frame 0 in the first)
         assert np.isfinite(ds["x"].values).all()
+        assert ds.attrs["completed"] == "false"
+    # the partial file is refused as input unless asked for, and then said to be partial
+    res = bedsim("analyze", part, "-o", tmp_path / "an")
+    assert res.returncode == 2 and "partial run" in res.stderr and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) <= 3
+    assert not (tmp_path / "an" / "summary.csv").exists()
+    res = bedsim("analyze", part, "-o", tmp_path / "an", "--allow-partial")
+    assert res.returncode == 0, res.stderr
+    assert "partial run" in res.stderr
+    res = bedsim("tilt-test", part, "-o", tmp_path / "t.nc")
+    assert res.returncode == 2 and "--allow-partial" in res.stderr
 
 
 def test_bad_bed_file_exits_2(tmp_path):
@@ -159,3 +172,22 @@ def test_spin_up_and_momentum_ledger_are_in_the_run_file(tmp_path):
     row = run_row(load_run(tmp_path / "r.nc"))
     assert row["spin_up_s"] == 0.02
     assert row["phi_s_mean"] == pytest.approx(phi[2:].mean(), rel=1e-12)
+
+
+def test_a_complete_run_takes_its_name_and_a_second_writer_is_kept_off(run_file, tmp_path):
+    from bedsim.io.netcdf import _take_lock
+
+    with xr.open_dataset(run_file / "r.nc") as ds:
+        assert ds.attrs["completed"] == "true"
+        assert ds.attrs["steps_done"] == 500
+    assert not (run_file / "r.nc.part").exists() and not (run_file / "r.nc.lock").exists()
+    (tmp_path / "c.yaml").write_text(CASE)
+    out = tmp_path / "r.nc"
+    lock = _take_lock(out)  # as a run writing out would hold it
+    try:
+        res = bedsim("run", tmp_path / "c.yaml", "-o", out)
+    finally:
+        lock.close()
+    assert res.returncode == 2 and "another bedsim run" in res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) <= 3
+    assert not out.exists() and not (tmp_path / "r.nc.part").exists()

@@ -35,7 +35,7 @@ import xarray as xr
 import yaml
 
 from bedsim.edge.errors import InputError
-from bedsim.io.netcdf import after_spin_up
+from bedsim.io.netcdf import after_spin_up, check_complete
 
 SUMMARY_FILE = "summary.csv"
 PROVENANCE_FILE = "analysis.yaml"
@@ -192,7 +192,7 @@ def _stored_case(ds, name) -> dict:
     return case
 
 
-def load_run(path) -> RunData:
+def load_run(path, allow_partial=False, notes=None) -> RunData:
     """Read a run file written by ``bedsim run``.
 
     Parameters
@@ -212,6 +212,7 @@ def load_run(path) -> RunData:
     """
     name = str(path)
     ds = _open(path)
+    check_complete(name, ds.attrs, allow_partial, None if notes is None else notes.append)
     _require(ds, name, _RUN_VARIABLES, _RUN_ATTRIBUTES, "run")
     if ds.sizes.get("time", 0) == 0:
         raise InputError(name, "time", "the file has no frames")
@@ -618,7 +619,8 @@ def _tilt_figures(figs, out, runs, labels, tilts, bin_width, written, notes):
                  f"(same diameters) of {tilt.file}")
 
 
-def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_width=0.5):
+def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_width=0.5,
+            allow_partial=False):
     """Summarise run files in a table and figures.
 
     Parameters
@@ -635,6 +637,9 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     bin_width : float
         Width of the D/D50 bins [1] for the medians and quartiles of fig10
         and fig11.
+    allow_partial : bool
+        Take run files of runs stopped before their end (a note says so);
+        by default they are an error.
 
     Returns
     -------
@@ -671,7 +676,8 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
              if path is not None]
     if not runs and not tilts:
         raise InputError(None, "runs", "no run or tilt file to analyse")
-    run_data = [load_run(p) for p in runs]
+    partial_notes = []
+    run_data = [load_run(p, allow_partial, partial_notes) for p in runs]
     tilt_data = [(which, load_tilt(p)) for which, p in tilts]
     out = _output_dir(outdir)
 
@@ -679,7 +685,7 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
 
     rows = [run_row(r) for r in run_data]
     labels, slugs = _labels(run_data)
-    written, notes = [], []
+    written, notes = [], partial_notes
     if run_data:
         _run_figures(figs, out, run_data, rows, labels, slugs, tau_c, bin_width, written, notes)
     if tilt_data:

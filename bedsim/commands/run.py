@@ -43,12 +43,13 @@ def fix_floor(grains, case):
         grains.fixed = grains.fixed | on_floor
 
 
-def initial_grains(case, bed_path=None, progress=None):
-    """Grains the run starts from, and their D50 by volume and by number [m]."""
+def initial_grains(case, bed_path=None, progress=None, allow_partial=False, warn=None):
+    """Grains the run starts from, and their D50 by volume and by number [m]
+    (a partial run file as the bed only with ``allow_partial``)."""
     if case.scene.particles is not None:
         grains = grains_from_scene(case)
     elif bed_path is not None:
-        grains = grains_from_file(bed_path, case)
+        grains = grains_from_file(bed_path, case, allow_partial=allow_partial, warn=warn)
     else:
         bed = build_bed(case, progress=progress)
         grains = Grains(pos=bed.pos, vel=np.zeros_like(bed.pos), diameter=bed.diameter,
@@ -80,10 +81,14 @@ def momentum_attrs(budget):
     return attrs
 
 
-def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None):
-    """Run the case and write the run file; returns the :class:`Simulation`."""
+def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None,
+            allow_partial=False, warn=None):
+    """Run the case and write the run file; returns the :class:`Simulation`.
+    The file is ``OUT.part`` until the run is complete, then ``OUT``
+    (:class:`bedsim.io.netcdf.RunWriter`); a partial ``bed_path`` is refused
+    unless ``allow_partial``."""
     forcing = load_forcing(case)
-    grains, d50, d50n = initial_grains(case, bed_path, build_progress)
+    grains, d50, d50n = initial_grains(case, bed_path, build_progress, allow_partial, warn)
     sim = Simulation(case, grains, forcing, d50)
     tau = shields(case, forcing, d50)
     scale = phi_scale(case, d50)
@@ -111,15 +116,20 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         fluxes.append(q)
         writer.add_flux(t_end, q, q / scale if scale > 0 else float("nan"))
 
-    def flush():
+    def run_attrs():
         window = np.asarray(fluxes)[after_spin_up(ends, t_start, case.flux.spin_up)]
         mean = float(np.mean(window)) / scale if window.size and scale > 0 else float("nan")
         extra = {"phi_s_mean": mean, "steps_done": int(sim.step)}
         extra.update({f"stat_{k}": v for k, v in sim.stats_dict().items()})
         extra.update(momentum_attrs(sim.momentum_budget()))
-        writer.flush(sim.hiding_ratio(), extra)
+        return extra
 
-    frame()
-    sim.run(Schedule.of(case), on_frame=frame, on_bin=flux_bin, on_flush=flush,
-            progress=progress)
+    try:
+        frame()
+        sim.run(Schedule.of(case), on_frame=frame, on_bin=flux_bin,
+                on_flush=lambda: writer.flush(sim.hiding_ratio(), run_attrs()),
+                progress=progress)
+        writer.finish(sim.hiding_ratio(), run_attrs())
+    finally:
+        writer.release()  # a run stopped early leaves OUT.part
     return sim

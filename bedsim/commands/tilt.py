@@ -263,11 +263,12 @@ def pocket_angles(sim, method="exact", step_deg=0.05):
     return angle, carriers, surface
 
 
-def tilt_test(in_path, out_path, opts, cases):
+def tilt_test(in_path, out_path, opts, cases, allow_partial=False, warn=None):
     """``bedsim tilt-test``: pocket angles of the grains at the surface of
     frame ``opts.frame`` of a bed or run file, written as a tilt file.
     ``opts`` is the validated ``tilt`` section and ``cases`` what
-    :func:`bedsim.edge.case.stored_cases` reads from the file.
+    :func:`bedsim.edge.case.stored_cases` reads from the file; a partial run
+    file only with ``allow_partial`` (``warn`` is told).
     Returns :func:`bedsim.output.angle_summary` of the angles written."""
     from bedsim.build.grains import median_by_number, median_by_volume
     from bedsim.commands.run import fix_floor, load_forcing
@@ -275,7 +276,7 @@ def tilt_test(in_path, out_path, opts, cases):
     from bedsim.io.netcdf import angle_summary, grains_from_file, provenance_attrs, write_tilt
 
     case, still, is_bed, times = cases
-    grains = grains_from_file(in_path, case, opts.frame)
+    grains = grains_from_file(in_path, case, opts.frame, allow_partial, warn)
     if is_bed:  # as `run` will treat the bed (bed.fix_floor_grains)
         fix_floor(grains, case)
     d50, d50n = median_by_volume(grains.diameter), median_by_number(grains.diameter)

@@ -20,11 +20,17 @@ _set_option = click.option(
     "--set", "sets", multiple=True, metavar="KEY=VALUE",
     help="Override a case-file key (YAML-typed value); may be repeated.")
 _quiet_option = click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+_partial_option = click.option("--allow-partial", is_flag=True,
+                               help="Accept run files of runs stopped before their end.")
 
 
 def _fail(err: InputError):
     click.echo(f"bedsim: error: {err}", err=True)
     sys.exit(EXIT_INPUT)
+
+
+def _note(message: str):
+    click.echo(f"note: {message}", err=True)
 
 
 def _output_path(path: str, option: str = "-o") -> Path:
@@ -101,8 +107,9 @@ def build_bed_cmd(case_file, output, sets, quiet):
               help="Start from this bed (or run) file instead of building one.")
 @click.option("-o", "--output", required=True, metavar="RUN.nc", help="Run file to write.")
 @_set_option
+@_partial_option
 @_quiet_option
-def run_cmd(case_file, bed_file, output, sets, quiet):
+def run_cmd(case_file, bed_file, output, sets, allow_partial, quiet):
     """Integrate every grain through time and write RUN.nc."""
     from bedsim.commands.run import load_forcing
     from bedsim.edge.case import load_case
@@ -114,14 +121,16 @@ def run_cmd(case_file, bed_file, output, sets, quiet):
         if bed_file is not None and case.scene.particles is None:
             from bedsim.io.netcdf import grains_from_file
 
-            grains_from_file(bed_file, case)
+            grains_from_file(bed_file, case, allow_partial=allow_partial, warn=_note)
     except InputError as err:
         _fail(err)
     from bedsim.commands.run import execute
 
     update, close = _progress("run", quiet, unit="step", dt=case.time.dt)
     try:
-        sim = execute(case, out, bed_path=bed_file, progress=update)
+        sim = execute(case, out, bed_path=bed_file, progress=update, allow_partial=True)
+    except InputError as err:  # another run holds the output's lock
+        _fail(err)
     finally:
         close()
     if not quiet:
@@ -165,8 +174,9 @@ def _option_sets(section, **given):
               help="exact (closed form, default) or stepping (tilt in steps of --step-deg).")
 @click.option("--step-deg", type=float, default=None, help="Tilt step of stepping [deg].")
 @_set_option
+@_partial_option
 @_quiet_option
-def tilt_cmd(input_file, output, frame, method, step_deg, sets, quiet):
+def tilt_cmd(input_file, output, frame, method, step_deg, sets, allow_partial, quiet):
     """Pocket friction angles of the surface grains of a bed or run file
     (the numerical tilting board)."""
     try:
@@ -177,7 +187,8 @@ def tilt_cmd(input_file, output, frame, method, step_deg, sets, quiet):
         from bedsim.commands.tilt import tilt_test
         from bedsim.edge.case import stored_cases
 
-        summary = tilt_test(opts.input, out, opts, stored_cases(opts.input))
+        summary = tilt_test(opts.input, out, opts, stored_cases(opts.input), allow_partial,
+                            _note)
     except InputError as err:
         _fail(err)
     if not quiet:
@@ -199,8 +210,10 @@ def tilt_cmd(input_file, output, frame, method, step_deg, sets, quiet):
               help="Critical Shields stress of the Fernandez-Luque & van Beek curve (0.06).")
 @click.option("--bin-width", type=float, default=None, help="Width of the D/D50 bins (0.5).")
 @_set_option
+@_partial_option
 @_quiet_option
-def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets, quiet):
+def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets, allow_partial,
+                quiet):
     """Summary table (printed and summary.csv) and the paper's figures
     from run and tilt files."""
     try:
@@ -214,7 +227,8 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets,
         from bedsim.analysis.summary import analyze, format_table
 
         summary = analyze(list(opts.runs), out, tilt_before=opts.tilt_before,
-                          tilt_after=opts.tilt_after, tau_c=opts.tau_c, bin_width=opts.bin_width)
+                          tilt_after=opts.tilt_after, tau_c=opts.tau_c, bin_width=opts.bin_width,
+                          allow_partial=allow_partial)
     except InputError as err:
         _fail(err)
     click.echo(format_table(summary))

@@ -160,6 +160,11 @@ def write_bed(path, bed, case):
 class RunWriter:
     """A run file written while the run goes on.
 
+    The run is written to ``RUN.nc.part`` beside the target ``RUN.nc``
+    (attribute ``completed = "false"``) and renamed to ``RUN.nc`` by
+    :meth:`finish` only when it is complete (``completed = "true"``), so a
+    killed run never looks finished. A lock (``RUN.nc.lock``, held with
+    ``flock`` while the writer lives) keeps a second run off the same target.
     Frames are buffered; the caller appends them with :meth:`flush` when
     :attr:`due` (every ``flush_frames`` frames). The file is closed between
     flushes, so it can be read during the run and a killed
@@ -169,12 +174,14 @@ class RunWriter:
     """
 
     def __init__(self, path, *, diameter, fixed, attrs, flush_frames):
-        self.path = Path(path)
+        self.final = Path(path)
+        self.path = partial_path(self.final)
         self.flush_frames = int(flush_frames)
         self._frames = []
         self._flux = []
+        self._lock = _take_lock(self.final)
         with netCDF4.Dataset(self.path, "w", format="NETCDF4") as ds:
-            _define(ds, diameter, fixed, attrs)
+            _define(ds, diameter, fixed, dict(attrs, completed="false"))
             h = ds.createVariable("hiding", "f8", ("particle",))
             h.long_name = "time-mean squared ratio of reduced to unreduced velocity, (U_r/U_0)^2"
             h.units = "1"
@@ -214,6 +221,73 @@ class RunWriter:
                 ds.setncattr(key, value)
         self._frames.clear()
         self._flux.clear()
+
+    def finish(self, hiding=None, attrs=None):
+        """The last :meth:`flush`, then mark the file complete and rename it
+        to the target; the lock is released."""
+        self.flush(hiding, dict(attrs or {}, completed="true"))
+        os.replace(self.path, self.final)
+        self.release()
+
+    def release(self):
+        """Let go of the lock (the partial file, if any, stays)."""
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+            with contextlib.suppress(OSError):
+                lock_path(self.final).unlink()
+
+
+def partial_path(path) -> Path:
+    """Where the run file ``path`` is written until it is complete."""
+    path = Path(path)
+    return path.with_name(path.name + ".part")
+
+
+def lock_path(path) -> Path:
+    """The lock file that keeps a second run off the target ``path``."""
+    path = Path(path)
+    return path.with_name(path.name + ".lock")
+
+
+def _take_lock(path):
+    """Hold the lock of target ``path`` (an open file, locked with flock:
+    released by the system if the process dies); another run holding it is
+    an :class:`InputError`."""
+    import fcntl
+
+    fh = open(lock_path(path), "a+")
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        raise InputError(str(path), "-o", "another bedsim run is writing this file "
+                         f"(its lock {lock_path(path).name} is held)") from None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(f"{os.getpid()}\n")
+    fh.flush()
+    return fh
+
+
+def is_partial(name, attrs) -> bool:
+    """Is the file ``name`` with global attributes ``attrs`` (a mapping) a
+    run that was stopped before its end? (Files written before the
+    ``completed`` attribute existed count as complete.)"""
+    return str(attrs.get("completed", "true")) != "true" or str(name).endswith(".part")
+
+
+def check_complete(name, attrs, allow_partial=False, warn=None):
+    """An :class:`InputError` for a partial run file unless ``allow_partial``;
+    then ``warn(message)`` is told, if given."""
+    if not is_partial(name, attrs):
+        return
+    steps = attrs.get("steps_done", "?")
+    if not allow_partial:
+        raise InputError(str(name), "completed", f"a partial run (stopped after {steps} "
+                         "steps, before its end); --allow-partial uses it as it is")
+    if warn is not None:
+        warn(f"{name}: a partial run (stopped after {steps} steps), used as it is")
 
 
 def after_spin_up(flux_time, start, spin_up):
@@ -304,11 +378,13 @@ def open_netcdf(name):
         raise InputError(name, None, f"cannot be read as NetCDF ({err.strerror or err})") from None
 
 
-def grains_from_file(path, case, frame=-1) -> Grains:
+def grains_from_file(path, case, frame=-1, allow_partial=False, warn=None) -> Grains:
     """Grains of a bed or run file (frame ``frame``, the last by default).
-    The file's domain must be the case's."""
+    The file's domain must be the case's; a partial run file is refused
+    unless ``allow_partial`` (:func:`check_complete`)."""
     name = str(path)
     with open_netcdf(name) as ds:
+        check_complete(name, {k: ds.getncattr(k) for k in ds.ncattrs()}, allow_partial, warn)
         for var in ("x", "y", "z", "diameter"):
             if var not in ds.variables:
                 raise InputError(name, var, "missing: not a bedsim bed or run file")
