@@ -415,6 +415,12 @@ flux: {bin: 0.02}
 """
 
 
+# The first `bedsim run` of a fresh kernel cache compiles every kernel: about
+# 280 s on an idle 2-core CI machine, more when it is shared. A limit, not a
+# tolerance: it only stops a hung process.
+COMPILE_TIMEOUT = 900
+
+
 @pytest.fixture(scope="module")
 def real_runs(tmp_path_factory):
     folder = tmp_path_factory.mktemp("real")
@@ -424,7 +430,7 @@ def real_runs(tmp_path_factory):
         out = folder / f"run{i}.nc"
         proc = subprocess.run([sys.executable, "-m", "bedsim", "run", "case.yaml", "-o", out.name,
                                "-q", *extra], cwd=folder, capture_output=True, text=True,
-                              timeout=300)
+                              timeout=COMPILE_TIMEOUT)
         assert proc.returncode == 0, proc.stderr
         runs.append(out)
     return folder, runs
@@ -466,7 +472,7 @@ def test_analyze_real_runs(real_runs):
 
 def _bedsim(*args, cwd):
     return subprocess.run([sys.executable, "-m", "bedsim", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=COMPILE_TIMEOUT)
 
 
 @pytest.mark.slow
