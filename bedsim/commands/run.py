@@ -129,7 +129,7 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         sim.run(Schedule.of(case), on_frame=frame, on_bin=flux_bin,
                 on_flush=lambda: writer.flush(sim.hiding_ratio(), run_attrs()),
                 progress=progress)
-        writer.finish(sim.hiding_ratio(), run_attrs())
+        writer.finish()  # Simulation.run flushed once more at its end
     finally:
         writer.release()  # a run stopped early leaves OUT.part
     return sim

@@ -119,15 +119,17 @@ def remove_normal_velocity(vel, normals, k):
     v1 = vel[0] * normals[0, 0] + vel[1] * normals[0, 1] + vel[2] * normals[0, 2]
     a1 = v1
     a2 = 0.0
+    both = False  # one support, or a collinear pair: the first one's normal alone
     if k == 2:
         g12 = (normals[0, 0] * normals[1, 0] + normals[0, 1] * normals[1, 1]
                + normals[0, 2] * normals[1, 2])
         det = 1.0 - g12 * g12
         v2 = vel[0] * normals[1, 0] + vel[1] * normals[1, 1] + vel[2] * normals[1, 2]
         if det >= 1e-10:
+            both = True
             a1 = (v1 - g12 * v2) / det
             a2 = (v2 - g12 * v1) / det
-    if a2 == 0.0:  # one support (or a collinear pair: the first)
+    if not both:
         d0, d1, d2 = a1 * normals[0, 0], a1 * normals[0, 1], a1 * normals[0, 2]
     else:
         d0 = a1 * normals[0, 0] + a2 * normals[1, 0]

@@ -222,10 +222,11 @@ class RunWriter:
         self._frames.clear()
         self._flux.clear()
 
-    def finish(self, hiding=None, attrs=None):
-        """The last :meth:`flush`, then mark the file complete and rename it
-        to the target; the lock is released."""
-        self.flush(hiding, dict(attrs or {}, completed="true"))
+    def finish(self):
+        """Mark the file complete (after the run's last :meth:`flush`, which
+        wrote its frames and attributes) and rename it to the target; the
+        lock is released."""
+        self.flush(attrs={"completed": "true"})
         os.replace(self.path, self.final)
         self.release()
 
@@ -240,14 +241,12 @@ class RunWriter:
 
 def partial_path(path) -> Path:
     """Where the run file ``path`` is written until it is complete."""
-    path = Path(path)
-    return path.with_name(path.name + ".part")
+    return Path(f"{path}.part")
 
 
 def lock_path(path) -> Path:
     """The lock file that keeps a second run off the target ``path``."""
-    path = Path(path)
-    return path.with_name(path.name + ".lock")
+    return Path(f"{path}.lock")
 
 
 def _take_lock(path):
