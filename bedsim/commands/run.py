@@ -16,6 +16,8 @@ from bedsim.build.grains import median_by_number, median_by_volume
 from bedsim.core.forcing import Forcing, make_forcing
 from bedsim.core.records import Grains
 from bedsim.driver.simulation import Schedule, Simulation
+from bedsim.edge.errors import InputError
+from bedsim.io import checkpoint
 from bedsim.io.forcing_files import read_series
 from bedsim.io.netcdf import RunWriter, after_spin_up, grains_from_file, provenance_attrs
 
@@ -81,30 +83,64 @@ def momentum_attrs(budget):
     return attrs
 
 
+def resume_point(case, out_path, forcing):
+    """The last checkpoint of a run of ``case`` into ``out_path``
+    (:func:`bedsim.io.checkpoint.read_state`), or None if there is none; a
+    checkpoint of another case or forcing series is an :class:`InputError`."""
+    saved = checkpoint.read_state(out_path)
+    if saved is None:
+        return None
+    meta = saved[2]
+    where = str(checkpoint.folder(out_path))
+    if meta["config"] != case.to_yaml():
+        raise InputError(where, None, "the checkpoint is of another case; resume with the case "
+                         "file and --set options the run began with")
+    if meta["forcing"] != checkpoint.digest(forcing.u):
+        raise InputError(where, "forcing", "the forcing series differs from the one the "
+                         "checkpointed run saw (was forcing.file changed?)")
+    return saved
+
+
 def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None,
-            allow_partial=False, warn=None):
-    """Run the case and write the run file; returns the :class:`Simulation`.
-    The file is ``OUT.part`` until the run is complete, then ``OUT``
-    (:class:`bedsim.io.netcdf.RunWriter`); a partial ``bed_path`` is refused
-    unless ``allow_partial``."""
+            allow_partial=False, warn=None, resume=False, should_stop=None):
+    """Run the case and write the run file; returns the :class:`Simulation`
+    (its ``step`` short of the schedule's total if ``should_stop()`` ended
+    the run early, after a checkpoint). The file is ``OUT.part`` until the
+    run is complete, then ``OUT`` (:class:`bedsim.io.netcdf.RunWriter`); a
+    partial ``bed_path`` is refused unless ``allow_partial``. With
+    ``resume`` the run goes on from the last checkpoint of ``OUT.part``
+    (starting afresh if there is none); the grains then come from it."""
     forcing = load_forcing(case)
-    grains, d50, d50n = initial_grains(case, bed_path, build_progress, allow_partial, warn)
+    saved = resume_point(case, out_path, forcing) if resume else None
+    if saved is None:
+        grains, d50, d50n = initial_grains(case, bed_path, build_progress, allow_partial, warn)
+        meta = {"d50": d50, "d50_number": d50n, "t_start": None, "flux_ends": [],
+                "flux": [], "config": case.to_yaml(), "forcing": checkpoint.digest(forcing.u)}
+    else:
+        arrays, chunks, meta, attrs, hiding = saved
+        d50 = meta["d50"]
+        grains = Grains(pos=arrays["g_pos"], vel=arrays["g_vel"], diameter=arrays["diameter"],
+                        fixed=arrays["fixed"])
     sim = Simulation(case, grains, forcing, d50)
     tau = shields(case, forcing, d50)
     scale = phi_scale(case, d50)
-    attrs = provenance_attrs(case, d50=d50, d50_number=d50n,
-                             title=f"bedsim run '{case.name}'")
-    attrs["tau_star"] = float(tau)
-    attrs["phi_s_mean"] = float("nan")
-    attrs["spin_up"] = float(case.flux.spin_up)
-    attrs["momentum_unaccounted"] = float("nan")
-    attrs["u_bar"] = float(forcing.u_bar)
-    attrs["u_star"] = float(forcing.ustar)
+    if saved is None:
+        attrs = provenance_attrs(case, d50=d50, d50_number=d50n,
+                                 title=f"bedsim run '{case.name}'")
+        attrs["tau_star"] = float(tau)
+        attrs["phi_s_mean"] = float("nan")
+        attrs["spin_up"] = float(case.flux.spin_up)
+        attrs["momentum_unaccounted"] = float("nan")
+        attrs["u_bar"] = float(forcing.u_bar)
+        attrs["u_star"] = float(forcing.ustar)
+    else:
+        sim.restore(arrays)
     writer = RunWriter(out_path, diameter=grains.diameter, fixed=grains.fixed.astype(np.int8),
-                       attrs=attrs, flush_frames=case.output.flush_frames)
-    sim.classify()
-    t_start = sim.time
-    ends, fluxes = [], []
+                       attrs=attrs, flush_frames=case.output.flush_frames,
+                       resume=None if saved is None else (chunks, hiding))
+    ends, fluxes = meta["flux_ends"], meta["flux"]  # every flux bin so far
+    every = case.output.checkpoint_interval
+    last_checkpoint = [sim.time if saved is not None else -math.inf]
 
     def frame():
         sim.sample_hiding()
@@ -117,19 +153,31 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         writer.add_flux(t_end, q, q / scale if scale > 0 else float("nan"))
 
     def run_attrs():
-        window = np.asarray(fluxes)[after_spin_up(ends, t_start, case.flux.spin_up)]
+        window = np.asarray(fluxes)[after_spin_up(ends, meta["t_start"], case.flux.spin_up)]
         mean = float(np.mean(window)) / scale if window.size and scale > 0 else float("nan")
         extra = {"phi_s_mean": mean, "steps_done": int(sim.step)}
         extra.update({f"stat_{k}": v for k, v in sim.stats_dict().items()})
         extra.update(momentum_attrs(sim.momentum_budget()))
         return extra
 
+    def flush():
+        stopping = should_stop is not None and should_stop()
+        state = None
+        if stopping or sim.time >= last_checkpoint[0] + every - 1e-9 * case.time.dt:
+            state = (sim.checkpoint_arrays(), meta)
+            last_checkpoint[0] = sim.time
+        writer.flush(sim.hiding_ratio(), run_attrs(), state)
+
     try:
-        frame()
-        sim.run(Schedule.of(case), on_frame=frame, on_bin=flux_bin,
-                on_flush=lambda: writer.flush(sim.hiding_ratio(), run_attrs()),
-                progress=progress)
-        writer.finish()  # Simulation.run flushed once more at its end
+        if saved is None:
+            sim.classify()
+            meta["t_start"] = sim.time
+            frame()
+        done = sim.run(Schedule.of(case), on_frame=frame, on_bin=flux_bin, on_flush=flush,
+                       progress=progress, frames_taken=1 if saved is None else 0,
+                       should_stop=should_stop)
+        if done:
+            writer.finish()  # Simulation.run flushed once more at its end
     finally:
-        writer.release()  # a run stopped early leaves OUT.part
+        writer.release()  # a run stopped early leaves OUT.part and its checkpoint
     return sim

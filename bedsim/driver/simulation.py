@@ -150,6 +150,7 @@ class Simulation:
 
     # -- state ---------------------------------------------------------------
     def _grid(self, top):
+        self._grid_top = float(top)  # the cell grid's height follows from it (checkpoints)
         self.cells = allocate(self.case.domain.length, self.case.domain.width, self._cell,
                               2.0 * top + 4.0 * self._cell, len(self.radius))
         c = self.cells
@@ -187,7 +188,7 @@ class Simulation:
                 self._grid(float(self.pos[:, 2].max()))
 
     def run(self, schedule: Schedule, *, on_frame=None, on_bin=None, on_flush=None,
-            progress=None, frames_taken=1):
+            progress=None, frames_taken=1, should_stop=None) -> bool:
         """Advance to ``schedule.total`` steps from the current step, stopping
         at every output frame and flux-bin edge: ``on_bin(t_end, q)`` with the
         net volume flux ``q`` [m2/s] through x = L over the bin (a partial
@@ -195,7 +196,9 @@ class Simulation:
         the bin that ends there), ``on_flush()`` once ``schedule.flush_frames``
         frames are waiting and at the end, ``progress(step, total)`` after
         each chunk. The caller has taken ``frames_taken`` frames not yet
-        flushed (frame 0, by default)."""
+        flushed (frame 0, by default). ``should_stop()``, asked after each
+        chunk, can end the run early (then ``on_flush()`` is called once more,
+        for the frames waiting). Returns whether the run reached its end."""
         total, every, per_bin = schedule.total, schedule.frame_every, schedule.bin_every
         width = self.case.domain.width
         frames = frames_taken
@@ -217,8 +220,54 @@ class Simulation:
             if on_flush is not None and frames >= schedule.flush_frames:
                 on_flush()
                 frames = 0
+            if should_stop is not None and self.step < total and should_stop():
+                break
         if on_flush is not None:
             on_flush()
+        return self.step >= total
+
+    # -- checkpoints ---------------------------------------------------------
+    _SAVED = ("pos", "vel", "state", "sup", "xu")
+    _SAVED_VERDICTS = ("valid", "u_lo", "u_hi", "makers", "ratios", "looked")
+    _SAVED_LEDGER = ("crossing", "stats", "impulse")
+
+    def checkpoint_arrays(self) -> dict:
+        """Everything the engine needs to go on exactly as if it had never
+        stopped, as named arrays (copies): the grains, the cached verdicts,
+        the ledger, the hiding sums and frame memories, the clock and the
+        cell grid's height. The forcing is not among them: it follows from
+        the case (its samples' hash is stored to check that)."""
+        out = {f"g_{k}": getattr(self.grains, k).copy() for k in self._SAVED}
+        out.update({f"v_{k}": getattr(self.verdicts, k).copy() for k in self._SAVED_VERDICTS})
+        out.update({f"l_{k}": getattr(self.ledger, k).copy() for k in self._SAVED_LEDGER})
+        out.update(diameter=2.0 * self.radius, fixed=self.fixed.copy(), p0=self._p0.copy(),
+                   ur2_sum=self.ur2_sum.copy(), u02_sum=self.u02_sum.copy(),
+                   hiding_samples=np.int64(self.hiding_samples), step=np.int64(self.step),
+                   grid_top=np.float64(self._grid_top))
+        for k, a in enumerate(self._hiding_memory):
+            out[f"hiding_memory_{k}"] = a.copy()
+        if self._contacts_memory is not None:
+            out["contacts_pos"], out["contacts_count"] = (a.copy() for a in self._contacts_memory)
+        return out
+
+    def restore(self, arrays) -> None:
+        """Take up the state of :meth:`checkpoint_arrays` (of a simulation of
+        the same grains and case), in place of the current one."""
+        for prefix, record, names in (("g", self.grains, self._SAVED),
+                                      ("v", self.verdicts, self._SAVED_VERDICTS),
+                                      ("l", self.ledger, self._SAVED_LEDGER)):
+            for k in names:
+                getattr(record, k)[...] = arrays[f"{prefix}_{k}"]
+        self._p0 = np.array(arrays["p0"], dtype=float)
+        self.ur2_sum[:] = arrays["ur2_sum"]
+        self.u02_sum[:] = arrays["u02_sum"]
+        self.hiding_samples = int(arrays["hiding_samples"])
+        self.step = int(arrays["step"])
+        self._hiding_memory = tuple(np.array(arrays[f"hiding_memory_{k}"]) for k in range(3))
+        self._contacts_memory = ((np.array(arrays["contacts_pos"]),
+                                  np.array(arrays["contacts_count"]))
+                                 if "contacts_pos" in arrays else None)
+        self._grid(float(arrays["grid_top"]))
 
     def take_crossing(self) -> float:
         """Net volume [m3] through x = L since the last call."""

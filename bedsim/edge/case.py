@@ -307,6 +307,9 @@ SCHEMA: tuple[Key, ...] = (
     Key("time.output_interval", "float", 0.01, "s",
         "Time between frames; a whole multiple of `time.dt` (= dt writes every step).", gt=0),
     Key("output.flush_frames", "int", 50, "-", "Frames buffered between flushes to disk.", ge=1),
+    Key("output.checkpoint_interval", "float", 0.0, "s",
+        "Simulated time between checkpoints for `run --resume`, each written at a flush; "
+        "0: at every flush.", ge=0),
     Key("scene.particles", "particles", None, "-",
         "Explicit grains instead of a built bed: a list of mappings (keys below)."),
 )

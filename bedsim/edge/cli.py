@@ -1,11 +1,16 @@
 """The ``bedsim`` command line: parses, validates at the edge, dispatches.
 
 Exit status: 0 success; 2 bad usage, bad case file or bad input file (a
-short message on stderr, no traceback, no output file); 1 anything else.
+short message on stderr, no traceback, no output file); 75 a run stopped by
+SIGTERM after a checkpoint (resubmit with ``--resume``); 130 the same after
+SIGINT (Ctrl-C); 1 anything else.
 """
 
 from __future__ import annotations
 
+import os
+import shlex
+import signal
 import sys
 from pathlib import Path
 
@@ -15,6 +20,7 @@ from bedsim.core.state import LOCKED
 from bedsim.edge.errors import InputError
 
 EXIT_INPUT = 2
+EXIT_STOPPED = {signal.SIGTERM: 75, signal.SIGINT: 130}
 
 _set_option = click.option(
     "--set", "sets", multiple=True, metavar="KEY=VALUE",
@@ -38,6 +44,31 @@ def _output_path(path: str, option: str = "-o") -> Path:
     if not out.parent.is_dir():
         raise InputError(option, None, f"folder '{out.parent}' does not exist")
     return out
+
+
+class _StopOnSignal:
+    """While active, SIGTERM and SIGINT ask the run to stop instead of
+    killing it: the run asks (a call) after each chunk of steps, writes a
+    checkpoint and returns. ``signum`` is the signal that asked."""
+
+    def __init__(self):
+        self.signum = None
+        self._old = {}
+
+    def __call__(self) -> bool:
+        return self.signum is not None
+
+    def _ask(self, signum, _frame):
+        self.signum = signum
+
+    def __enter__(self):
+        for sig in EXIT_STOPPED:
+            self._old[sig] = signal.signal(sig, self._ask)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
 
 
 def _progress(label: str, quiet: bool, unit: str = "grain", dt: float | None = None):
@@ -108,17 +139,32 @@ def build_bed_cmd(case_file, output, sets, quiet):
 @click.option("-o", "--output", required=True, metavar="RUN.nc", help="Run file to write.")
 @_set_option
 @_partial_option
+@click.option("--resume", is_flag=True,
+              help="Go on from the last checkpoint of RUN.nc.part (after a kill or a stop); "
+                   "with none, start afresh.")
 @_quiet_option
-def run_cmd(case_file, bed_file, output, sets, allow_partial, quiet):
+def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
     """Integrate every grain through time and write RUN.nc."""
-    from bedsim.commands.run import load_forcing
+    # HDF5 reads this once, when it starts: before netCDF4 is imported
+    os.environ["HDF5_USE_FILE_LOCKING"] = "FALSE"
+    from bedsim.commands.run import load_forcing, resume_point
     from bedsim.edge.case import load_case
+    from bedsim.io.netcdf import is_partial, open_netcdf, partial_path
 
     try:
         case = load_case(case_file, sets)
         out = _output_path(output)
-        load_forcing(case)  # a bad series file fails here, before anything is written
-        if bed_file is not None and case.scene.particles is None:
+        forcing = load_forcing(case)  # a bad series file fails here, before anything is written
+        if resume and resume_point(case, out, forcing) is None:
+            if out.exists() and not partial_path(out).exists():
+                with open_netcdf(str(out)) as ds:
+                    done = not is_partial(out, {k: ds.getncattr(k) for k in ds.ncattrs()})
+                if done:
+                    _note(f"{out} is complete: nothing to resume")
+                    return
+            _note(f"no checkpoint of {out} to resume from: the run starts afresh")
+            resume = False
+        if bed_file is not None and case.scene.particles is None and not resume:
             from bedsim.io.netcdf import grains_from_file
 
             grains_from_file(bed_file, case, allow_partial=allow_partial, warn=_note)
@@ -128,11 +174,18 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, quiet):
 
     update, close = _progress("run", quiet, unit="step", dt=case.time.dt)
     try:
-        sim = execute(case, out, bed_path=bed_file, progress=update, allow_partial=True)
+        with _StopOnSignal() as stop:
+            sim = execute(case, out, bed_path=bed_file, progress=update, allow_partial=True,
+                          resume=resume, should_stop=stop)
     except InputError as err:  # another run holds the output's lock
         _fail(err)
     finally:
         close()
+    if stop.signum is not None and sim.step < int(round(case.time.duration / case.time.dt)):
+        again = shlex.join(["bedsim", *sys.argv[1:]] + ([] if resume else ["--resume"]))
+        click.echo(f"bedsim: {signal.Signals(stop.signum).name}: stopped at t = {sim.time:.6g} s "
+                   f"after a checkpoint in {partial_path(out)}; go on with: {again}", err=True)
+        sys.exit(EXIT_STOPPED[stop.signum])
     if not quiet:
         moving = int((sim.state <= 3).sum())
         click.echo(f"{out}: {len(sim.radius)} grains, {sim.time:.3f} s simulated, "

@@ -27,6 +27,7 @@ from bedsim import __version__
 from bedsim.core.records import Grains
 from bedsim.core.state import STATE_MEANINGS
 from bedsim.edge.errors import InputError
+from bedsim.io import checkpoint
 
 CONVENTIONS = "CF-1.10"
 
@@ -171,17 +172,31 @@ class RunWriter:
     run keeps every flushed frame. Per-grain analysis quantities and the run
     attributes are rewritten at every flush, so they always describe the
     frames on disk.
+
+    Each flush's frames also go to a frame file of the checkpoint folder
+    (:mod:`bedsim.io.checkpoint`) before the ``.part`` file is touched, and a
+    flush given the engine's state writes a checkpoint. With ``resume =
+    (chunks, hiding)`` (from :func:`bedsim.io.checkpoint.read_state`) the
+    ``.part`` file is rebuilt from the first ``chunks`` frame files instead
+    of starting empty. ``bedsim run`` turns HDF5's own file locking off for
+    its process, so that a reader holding the file open never makes a flush
+    fail (the lock file keeps writers apart); HDF5 reads the setting when it
+    starts, so a program that writes runs through the API sets
+    ``HDF5_USE_FILE_LOCKING=FALSE`` itself before importing netCDF4.
     """
 
-    def __init__(self, path, *, diameter, fixed, attrs, flush_frames):
+    def __init__(self, path, *, diameter, fixed, attrs, flush_frames, resume=None):
         self.final = Path(path)
         self.path = partial_path(self.final)
         self.flush_frames = int(flush_frames)
         self._frames = []
         self._flux = []
+        self._flushes = 0
         self._lock = _take_lock(self.final)
+        self._attrs = dict(attrs, completed="false")
+        self._hiding = None
         with netCDF4.Dataset(self.path, "w", format="NETCDF4") as ds:
-            _define(ds, diameter, fixed, dict(attrs, completed="false"))
+            _define(ds, diameter, fixed, self._attrs)
             h = ds.createVariable("hiding", "f8", ("particle",))
             h.long_name = "time-mean squared ratio of reduced to unreduced velocity, (U_r/U_0)^2"
             h.units = "1"
@@ -190,6 +205,17 @@ class RunWriter:
             un = ds.createVariable("xu", "f8", ("time", "particle"))
             un.long_name = "unwrapped downstream position (x plus whole box lengths crossed)"
             un.units = "m"
+        if resume is None:
+            checkpoint.start(self.final)
+            self.chunks = 0
+            return
+        self.chunks, self._hiding = resume
+        checkpoint.drop_chunks_from(self.final, self.chunks)
+        with netCDF4.Dataset(self.path, "a") as ds:
+            for k in range(self.chunks):
+                _append_run(ds, *checkpoint.read_chunk(self.final, k))
+            if self._hiding is not None:
+                ds["hiding"][:] = self._hiding
 
     def add_frame(self, time, pos, vel, state, n_contacts, u_forcing, xu):
         self._frames.append((float(time), pos.copy(), vel.copy(), state.copy(), n_contacts.copy(),
@@ -203,18 +229,24 @@ class RunWriter:
     def add_flux(self, t_end, flux, phi_s):
         self._flux.append((float(t_end), float(flux), float(phi_s)))
 
-    def flush(self, hiding=None, attrs=None):
+    def flush(self, hiding=None, attrs=None, state=None):
         """Append the buffered frames and flux bins; update the per-grain
-        ``hiding`` and the run attributes when given."""
+        ``hiding`` and the run attributes when given. With ``state`` =
+        ``(arrays, meta)`` a checkpoint is written too
+        (:func:`bedsim.io.checkpoint.write_state`), after the frames' own
+        file and before the ``.part`` file is touched."""
+        self._attrs.update(attrs or {})
+        if hiding is not None:
+            self._hiding = np.asarray(hiding, dtype=float).copy()
+        if self._frames or self._flux:
+            checkpoint.write_chunk(self.final, self.chunks, self._frames, self._flux)
+            self.chunks += 1
+        if state is not None:
+            checkpoint.write_state(self.final, state[0], chunks=self.chunks, meta=state[1],
+                                   attrs=self._attrs, hiding=self._hiding)
+        self._flushes += 1
         with netCDF4.Dataset(self.path, "a") as ds:
-            for time, pos, vel, state, nc, u, xu in self._frames:
-                _append_frame(ds, time, pos, vel, state, nc, u)
-                ds["xu"][len(ds.dimensions["time"]) - 1, :] = xu
-            k = len(ds.dimensions["flux_time"])
-            for j, (t_end, q, phi) in enumerate(self._flux):
-                ds["flux_time"][k + j] = t_end
-                ds["flux"][k + j] = q
-                ds["phi_s"][k + j] = phi
+            _append_run(ds, self._frames, self._flux, kill_at=_test_kill_at(self._flushes))
             if hiding is not None:
                 ds["hiding"][:] = hiding
             for key, value in (attrs or {}).items():
@@ -225,9 +257,10 @@ class RunWriter:
     def finish(self):
         """Mark the file complete (after the run's last :meth:`flush`, which
         wrote its frames and attributes) and rename it to the target; the
-        lock is released."""
+        checkpoint folder goes and the lock is released."""
         self.flush(attrs={"completed": "true"})
         os.replace(self.path, self.final)
+        checkpoint.remove(self.final)
         self.release()
 
     def release(self):
@@ -237,6 +270,33 @@ class RunWriter:
             self._lock = None
             with contextlib.suppress(OSError):
                 lock_path(self.final).unlink()
+
+
+KILL_IN_FLUSH = "BEDSIM_TEST_KILL_IN_FLUSH"
+"""Test-only: the number of the flush (1, 2, ... in this process) inside
+whose write to the ``.part`` file the process kills itself with SIGKILL,
+after its first frame (the resume tests' kill inside a flush)."""
+
+
+def _test_kill_at(flush: int) -> bool:
+    return os.environ.get(KILL_IN_FLUSH) == str(flush)
+
+
+def _append_run(ds, frames, flux, kill_at=False):
+    """Append frames (``RunWriter`` tuples) and flux bins to an open run file."""
+    for time, pos, vel, state, nc, u, xu in frames:
+        _append_frame(ds, time, pos, vel, state, nc, u)
+        ds["xu"][len(ds.dimensions["time"]) - 1, :] = xu
+        if kill_at:
+            import signal
+
+            ds.sync()
+            os.kill(os.getpid(), signal.SIGKILL)
+    k = len(ds.dimensions["flux_time"])
+    for j, (t_end, q, phi) in enumerate(flux):
+        ds["flux_time"][k + j] = t_end
+        ds["flux"][k + j] = q
+        ds["phi_s"][k + j] = phi
 
 
 def partial_path(path) -> Path:
