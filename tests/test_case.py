@@ -736,7 +736,7 @@ def test_tool_options_defaults_and_paths(tmp_path):
 
 @pytest.mark.parametrize("text, key, words", [
     ("analyze: {runs: [missing.nc]}", "analyze.runs[0]", "no such file"),
-    ("analyze: {runs: []}", "analyze.runs", "list of file names"),
+    ("analyze: {runs: []}", "analyze.runs", "at least one file"),
     ("analyze: {bin_widht: 0.5}", "analyze.bin_widht", "did you mean"),
     ("domain: {length: 1.0}", "domain", "only 'name' and 'analyze'"),
     ("analyze: {tau_c: -1}", "analyze.tau_c", "must be > 0"),

@@ -4,9 +4,15 @@ Positions, velocities and states of two shipped cases after a fixed number
 of steps, hashed. The hashes were taken before the code was moved into
 layers (commit e319adb) and must not change under any refactoring; a change
 of the model that moves them updates them in a commit of its own that says
-why (as the one contact capacity did, below). Floating-point results depend
-on the machine's arithmetic, so these are the values of the x86-64 machines
-CI runs on.
+why (as the one contact capacity did, below).
+
+Floating-point results depend on the machine's arithmetic (numpy's and
+glibc's vectorised exp, sin and log pick their code by the CPU's features,
+and numba compiles for the host CPU), so each case has one hash per kind of
+machine it was recorded on, each from the same code: the trajectory must
+give one of them. A code change that moves a trajectory matches none; a
+new kind of machine adds its hash here, computed with a commit whose
+hashes were checked on a known machine, and says so.
 """
 
 from __future__ import annotations
@@ -24,14 +30,24 @@ from bedsim.edge.case import load_case
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 
+MACHINES = {
+    "ci-2026-12-16": "the x86-64 CI machines of every stop up to 2026-12-16",
+    "epyc-avx2": ("AMD EPYC with AVX2 and FMA and no AVX-512, numpy 2.4.6, numba 0.68.1 "
+                  "(2026-12-17: the same hashes from 7bebd83, the last commit checked on the "
+                  "machines above, and from 66fc62d)"),
+}
+
 GOLDEN = {
-    # case file, steps, sha256 of pos, vel, state (first 16 hex digits)
+    # case file, steps, sha256 of pos, vel, state (first 16 hex digits) by machine
     # 200 steps at its 2 ms: 0.4 s. Was 68f82684f9c3fb6b (e319adb and the move
     # into layers) while the step's buffers held 24 contacts: grain 38, the
     # largest of the bed (16.4 mm), touches 27 small ones, overflowed them and
     # stayed unclassified (state 4); with the one capacity of 32 it is locked.
-    "paper_mixed": (200, "95207e146b88ef2a"),
-    "demo": (500, "c28f427d8b81c02c"),         # 500 steps at its 0.1 ms: 0.05 s
+    "paper_mixed": (200, {"95207e146b88ef2a": "ci-2026-12-16",
+                          "3ef9094d3b9c5440": "epyc-avx2"}),
+    # 500 steps at its 0.1 ms: 0.05 s
+    "demo": (500, {"c28f427d8b81c02c": "ci-2026-12-16",
+                   "1e8a59656341dc8e": "epyc-avx2"}),
 }
 
 
@@ -51,4 +67,9 @@ def test_trajectories_are_bit_identical_to_the_golden_run(name):
     sim.classify()
     sim.advance(steps)
     assert sim.step == steps
-    assert trajectory_digest(sim) == expected
+    assert trajectory_digest(sim) in expected, f"none of {expected}"
+
+
+def test_every_golden_hash_names_its_machine():
+    for _steps, hashes in GOLDEN.values():
+        assert set(hashes.values()) <= set(MACHINES)

@@ -23,9 +23,11 @@ LONG = CASE.replace("duration: 0.05", "duration: 0.5")
 
 
 def start(case, out, *extra, env=None):
+    """``bedsim run`` in the case's folder, with the file names as a user in
+    that folder would give them (they go into ``history``)."""
     log = open(f"{out}.stderr", "a")
-    proc = subprocess.Popen([sys.executable, "-m", "bedsim", "run", str(case), "-o", str(out),
-                             *extra], stdout=subprocess.DEVNULL, stderr=log,
+    proc = subprocess.Popen([sys.executable, "-m", "bedsim", "run", case.name, "-o", out.name,
+                             *extra], stdout=subprocess.DEVNULL, stderr=log, cwd=case.parent,
                             env=dict(os.environ, **(env or {})))
     proc.log = log
     return proc
@@ -79,8 +81,9 @@ def assert_same_run(a_path, b_path):
 def uninterrupted(tmp_path_factory):
     folder = tmp_path_factory.mktemp("whole")
     (folder / "c.yaml").write_text(LONG)
-    res = bedsim("run", folder / "c.yaml", "-o", folder / "r.nc")
-    assert res.returncode == 0, res.stderr
+    proc = start(folder / "c.yaml", folder / "r.nc")
+    assert proc.wait(timeout=900) == 0, stderr_of(folder / "r.nc")
+    proc.log.close()
     return folder / "r.nc"
 
 
@@ -118,11 +121,12 @@ def test_killed_and_stopped_runs_resume_bit_identical(uninterrupted, tmp_path):
         assert state_mtime(out) != before  # the stop wrote one more checkpoint
         with netCDF4.Dataset(f"{out}.part") as ds:
             assert ds.getncattr("completed") == "false"
-    res = bedsim("run", case, "-o", out, "--resume")
-    assert res.returncode == 0, res.stderr
+    proc = start(case, out, "--resume")
+    assert proc.wait(timeout=300) == 0, stderr_of(out)
+    proc.log.close()
     assert not checkpoint.folder(out).exists() and not (tmp_path / "r.nc.part").exists()
     assert not (tmp_path / "r.nc.lock").exists()
-    assert_same_run(uninterrupted, out)
+    assert_same_run(uninterrupted, out)  # history included: "bedsim run c.yaml"
     res = bedsim("run", case, "-o", out, "--resume")
     assert res.returncode == 0 and "nothing to resume" in res.stderr
 

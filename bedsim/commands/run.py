@@ -8,6 +8,7 @@ the same case and seed.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -15,14 +16,55 @@ from bedsim.build.bed import build_bed
 from bedsim.build.grains import median_by_number, median_by_volume
 from bedsim.core.forcing import Forcing, make_forcing
 from bedsim.core.records import Grains
+from bedsim.driver.guards import GuardError
 from bedsim.driver.simulation import Schedule, Simulation
 from bedsim.edge.errors import InputError
 from bedsim.io import checkpoint
 from bedsim.io.forcing_files import read_series
-from bedsim.io.netcdf import RunWriter, after_spin_up, grains_from_file, provenance_attrs
+from bedsim.io.netcdf import (
+    RunWriter,
+    after_spin_up,
+    grains_from_file,
+    input_files,
+    provenance_attrs,
+)
+
+
+def check_scene(case) -> None:
+    """Before a run: the scene grains lie in the box (0 <= x < L, 0 <= y < W)
+    and overlap no other grain by more than ``collisions.tolerance``
+    (periodic in x and y), else an :class:`InputError` naming the grain.
+    (Not part of loading a case: geometric tests may build any scene.)"""
+    ps = case.scene.particles
+    if ps is None:
+        return
+    where = str(case.source)
+    length, width = case.domain.length, case.domain.width
+    for i, p in enumerate(ps):
+        for axis, size, side in (("x", length, "length"), ("y", width, "width")):
+            value = getattr(p, axis)
+            if not 0.0 <= value < size:
+                raise InputError(where, f"scene.particles[{i}].{axis}",
+                                 f"must be in [0, domain.{side}) = [0, {size:g}) m, "
+                                 f"got {value:g}")
+    pos = np.array([[p.x, p.y, p.z] for p in ps])
+    r = np.array([p.diameter for p in ps]) / 2.0
+    tol = case.collisions.tolerance
+    for i in range(len(ps) - 1):
+        d = pos[i + 1:] - pos[i]
+        d[:, 0] -= length * np.round(d[:, 0] / length)
+        d[:, 1] -= width * np.round(d[:, 1] / width)
+        gap = np.sqrt((d * d).sum(axis=1)) - (r[i] + r[i + 1:])
+        j = int(np.argmin(gap))
+        if gap[j] < -tol:
+            raise InputError(where, f"scene.particles[{i + 1 + j}]",
+                             f"overlaps scene.particles[{i}] by {-gap[j]:.3g} m (more than "
+                             f"collisions.tolerance = {tol:g} m); grains may touch, not overlap")
 
 
 def grains_from_scene(case) -> Grains:
+    """The grains of ``scene.particles``, as they are (a run checks them
+    first: :func:`check_scene`)."""
     ps = case.scene.particles
     return Grains(pos=np.array([[p.x, p.y, p.z] for p in ps], dtype=float),
                   vel=np.array([[p.vx, p.vy, p.vz] for p in ps], dtype=float),
@@ -49,6 +91,7 @@ def initial_grains(case, bed_path=None, progress=None, allow_partial=False, warn
     """Grains the run starts from, and their D50 by volume and by number [m]
     (a partial run file as the bed only with ``allow_partial``)."""
     if case.scene.particles is not None:
+        check_scene(case)
         grains = grains_from_scene(case)
     elif bed_path is not None:
         grains = grains_from_file(bed_path, case, allow_partial=allow_partial, warn=warn)
@@ -81,6 +124,27 @@ def momentum_attrs(budget):
              "momentum_change": budget["change"]}
     attrs.update({f"momentum_source_{name}": v for name, v in budget["sources"].items()})
     return attrs
+
+
+CORRUPT_AT_FRAME = "BEDSIM_TEST_CORRUPT_AT_FRAME"
+"""Test-only: ``N:I:nan`` or ``N:I:overlap`` breaks grain ``I`` before
+frame ``N`` (counted from 0 in this process) is taken: its height becomes
+NaN, or it is moved onto the next grain (the runtime guards' tests)."""
+
+
+def _test_corrupt(sim, frame):
+    spec = os.environ.get(CORRUPT_AT_FRAME)
+    if not spec:
+        return
+    at, grain, kind = spec.split(":")
+    if int(at) != frame:
+        return
+    i = int(grain)
+    if kind == "nan":
+        sim.pos[i, 2] = float("nan")
+    else:
+        j = (i + 1) % len(sim.radius)
+        sim.pos[i] = sim.pos[j] + np.array([0.1 * sim.radius[j], 0.0, 0.0])
 
 
 def resume_point(case, out_path, forcing):
@@ -133,6 +197,11 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         attrs["momentum_unaccounted"] = float("nan")
         attrs["u_bar"] = float(forcing.u_bar)
         attrs["u_star"] = float(forcing.ustar)
+        series = case.forcing.file if case.forcing.kind == "series" else None
+        from_bed = bed_path if case.scene.particles is None else None
+        attrs["input_files"] = input_files([from_bed, series])
+        attrs["grains_from"] = ("scene.particles" if case.scene.particles is not None
+                                else "bed file" if bed_path is not None else "built from the case")
     else:
         sim.restore(arrays)
     writer = RunWriter(out_path, diameter=grains.diameter, fixed=grains.fixed.astype(np.int8),
@@ -143,6 +212,11 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
     last_checkpoint = [sim.time if saved is not None else -math.inf]
 
     def frame():
+        _test_corrupt(sim, writer.frames_seen)
+        fault = sim.fault()
+        if fault is not None:
+            writer.flush(sim.hiding_ratio(), run_attrs())  # the good frames, no checkpoint
+            raise GuardError(fault)
         sim.sample_hiding()
         writer.add_frame(sim.time, sim.pos, sim.vel, sim.state, sim.contacts_now(),
                          forcing.at_inlet(sim.time), sim.xu)

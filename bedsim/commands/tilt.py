@@ -46,6 +46,7 @@ downstream neighbour at its own height) gets 90.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -273,7 +274,13 @@ def tilt_test(in_path, out_path, opts, cases, allow_partial=False, warn=None):
     from bedsim.build.grains import median_by_number, median_by_volume
     from bedsim.commands.run import fix_floor, load_forcing
     from bedsim.driver.simulation import Simulation
-    from bedsim.io.netcdf import angle_summary, grains_from_file, provenance_attrs, write_tilt
+    from bedsim.io.netcdf import (
+        angle_summary,
+        grains_from_file,
+        input_files,
+        provenance_attrs,
+        write_tilt,
+    )
 
     case, still, is_bed, times = cases
     grains = grains_from_file(in_path, case, opts.frame, allow_partial, warn)
@@ -285,7 +292,9 @@ def tilt_test(in_path, out_path, opts, cases, allow_partial=False, warn=None):
     attrs = provenance_attrs(case, d50=d50, d50_number=d50n,
                              title=f"bedsim tilt test of '{case.name}'")
     attrs.update({
-        "source": str(in_path),
+        "source": (f"bedsim tilt-test ({opts.method}) of frame {int(opts.frame % len(times))} "
+                   f"of the {'bed' if is_bed else 'run'} file {Path(in_path).name}"),
+        "input_files": input_files([in_path]),
         "source_kind": "bed" if is_bed else "run",
         "frame_index": int(opts.frame % len(times)),
         "frame_time": float(times[opts.frame]),

@@ -33,6 +33,7 @@ from bedsim.core.params import make_params
 from bedsim.core.records import Flow, GrainArrays, Grains, Grid, Ledger, Verdicts
 from bedsim.core.state import NONE, RESTING, STALE
 from bedsim.core.step import diagnostics, loop, momentum
+from bedsim.driver import guards
 
 
 @dataclass(frozen=True)
@@ -268,6 +269,14 @@ class Simulation:
                                   np.array(arrays["contacts_count"]))
                                  if "contacts_pos" in arrays else None)
         self._grid(float(arrays["grid_top"]))
+
+    def fault(self):
+        """The first runtime guard the current state breaks, as a message
+        naming the grain, the step, its state and its neighbour, or None
+        (:func:`bedsim.driver.guards.first_fault`)."""
+        return guards.first_fault(self.pos, self.vel, self.radius, self.state, self.sup,
+                                  self.case.domain.length, self.case.domain.width,
+                                  self.case.collisions.tolerance, self.step, self.time)
 
     def take_crossing(self) -> float:
         """Net volume [m3] through x = L since the last call."""

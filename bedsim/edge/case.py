@@ -594,8 +594,10 @@ def _coerce(k: Key, v: Any, path: str, ctx: _Ctx) -> Any:
     if t == "paths":
         if isinstance(v, str):
             v = [v]
-        if not isinstance(v, (list, tuple)) or not v:
+        if not isinstance(v, (list, tuple)):
             raise ctx.error(path, f"must be a list of file names, got {_show(v)}")
+        if not v:
+            raise ctx.error(path, "must name at least one file, got an empty list")
         one = dataclasses.replace(k, type="path")
         return tuple(_coerce(one, item, f"{path}[{i}]", ctx) for i, item in enumerate(v))
     if t in ("str", "choice", "path"):
@@ -798,6 +800,14 @@ def _cross_checks(case: Case, ctx: _Ctx) -> None:
     if abs(ratio - round(ratio)) > 1e-9 * ratio:
         raise ctx.error("time.output_interval", f"must be a whole multiple of time.dt "
                         f"({_num(dt)} s), got {_show(oi)} ({ratio:.6g} x dt)", "time.dt")
+    duration = case.time.duration
+    steps = duration / dt
+    if steps < 1.0 - 1e-9 or abs(steps - round(steps)) > 1e-9 * steps:
+        raise ctx.error("time.duration", f"must be a whole number of steps of time.dt "
+                        f"({_num(dt)} s), got {_show(duration)} ({steps:.6g} x dt)", "time.dt")
+    if oi > duration * (1.0 + 1e-12):
+        raise ctx.error("time.output_interval", f"must be <= time.duration "
+                        f"({_num(duration)} s), got {_show(oi)}", "time.duration")
 
 
 # --------------------------------------------------------------------------

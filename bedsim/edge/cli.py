@@ -39,10 +39,52 @@ def _note(message: str):
     click.echo(f"note: {message}", err=True)
 
 
-def _output_path(path: str, option: str = "-o") -> Path:
+def _writable(folder: Path, option: str) -> None:
+    """Can a file be made in ``folder``? (Tried, not read off the mode bits,
+    which do not bind root.)"""
+    probe = folder / f".bedsim-probe-{os.getpid()}"
+    try:
+        probe.touch()
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(option, None, f"cannot write in folder '{folder}' "
+                         f"({exc.strerror})") from None
+
+
+def _same_file(a: Path, b) -> bool:
+    b = Path(b)
+    if a.exists() and b.exists():
+        return os.path.samefile(a, b)
+    return a.resolve() == b.resolve()
+
+
+def _output_path(path: str, option: str = "-o", inputs=()) -> Path:
+    """The file to write: its folder exists and is writable, it is no
+    folder, and neither it nor its partial file (``NAME.part``) is one of
+    ``inputs`` (pairs of option and path, the path None where not given)."""
     out = Path(path)
     if not out.parent.is_dir():
         raise InputError(option, None, f"folder '{out.parent}' does not exist")
+    if out.is_dir():
+        raise InputError(option, None, f"'{out}' is a folder; give the name of a file to write")
+    _writable(out.parent, option)
+    for name, given in inputs:
+        if given is not None and (_same_file(out, given) or _same_file(Path(f"{out}.part"),
+                                                                      given)):
+            raise InputError(option, None, f"'{out}' would overwrite the input {name} "
+                             f"('{given}'); write to another name")
+    return out
+
+
+def _output_folder(path: str, option: str = "-o") -> Path:
+    """The folder to write into: an existing folder, or one whose parent
+    exists; writable either way."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InputError(option, None, f"'{out}' exists and is not a folder")
+    if not out.exists() and not out.parent.is_dir():
+        raise InputError(option, None, f"folder '{out.parent}' does not exist")
+    _writable(out if out.exists() else out.parent, option)
     return out
 
 
@@ -112,7 +154,10 @@ def build_bed_cmd(case_file, output, sets, quiet):
         if case.scene.particles is not None:
             raise InputError(case_file, "scene.particles",
                              "build-bed drops grains from 'grains' and 'bed'; remove 'scene'")
-        out = _output_path(output)
+        out = _output_path(output, inputs=[("CASE.yaml", case_file)])
+        from bedsim.edge.memory import check_memory
+
+        check_memory(case, build=True)
     except InputError as err:
         _fail(err)
     from bedsim.build.bed import build_bed
@@ -147,13 +192,19 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
     """Integrate every grain through time and write RUN.nc."""
     # HDF5 reads this once, when it starts: before netCDF4 is imported
     os.environ["HDF5_USE_FILE_LOCKING"] = "FALSE"
-    from bedsim.commands.run import load_forcing, resume_point
+    from bedsim.commands.run import check_scene, load_forcing, resume_point
     from bedsim.edge.case import load_case
     from bedsim.io.netcdf import is_partial, open_netcdf, partial_path
 
     try:
         case = load_case(case_file, sets)
-        out = _output_path(output)
+        series = case.forcing.file if case.forcing.kind == "series" else None
+        out = _output_path(output, inputs=[("--bed", bed_file), ("CASE.yaml", case_file),
+                                           ("forcing.file", series)])
+        from bedsim.edge.memory import check_memory
+
+        check_memory(case, build=bed_file is None and case.scene.particles is None)
+        check_scene(case)
         forcing = load_forcing(case)  # a bad series file fails here, before anything is written
         if resume and resume_point(case, out, forcing) is None:
             if out.exists() and not partial_path(out).exists():
@@ -167,10 +218,12 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
         if bed_file is not None and case.scene.particles is None and not resume:
             from bedsim.io.netcdf import grains_from_file
 
-            grains_from_file(bed_file, case, allow_partial=allow_partial, warn=_note)
+            grains_from_file(bed_file, case, allow_partial=allow_partial, warn=_note,
+                             check_case=True)
     except InputError as err:
         _fail(err)
     from bedsim.commands.run import execute
+    from bedsim.driver.guards import GuardError
 
     update, close = _progress("run", quiet, unit="step", dt=case.time.dt)
     try:
@@ -179,6 +232,11 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
                           resume=resume, should_stop=stop)
     except InputError as err:  # another run holds the output's lock
         _fail(err)
+    except GuardError as err:
+        close()
+        click.echo(f"bedsim: run stopped: {err}; the frames before it are in "
+                   f"{partial_path(out)}", err=True)
+        sys.exit(1)
     finally:
         close()
     if stop.signum is not None and sim.step < int(round(case.time.duration / case.time.dt)):
@@ -236,7 +294,7 @@ def tilt_cmd(input_file, output, frame, method, step_deg, sets, allow_partial, q
         opts = _tool_options("tilt", [input_file], "input",
                              _option_sets("tilt", frame=frame, method=method, step_deg=step_deg),
                              sets)
-        out = _output_path(output)
+        out = _output_path(output, inputs=[("IN.nc", opts.input), ("CASE.yaml", input_file)])
         from bedsim.commands.tilt import tilt_test
         from bedsim.edge.case import stored_cases
 
@@ -274,9 +332,7 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets,
                              _option_sets("analyze", tilt_before=tilt_before,
                                           tilt_after=tilt_after, tau_c=tau_c,
                                           bin_width=bin_width), sets)
-        out = _output_path(output)
-        if out.exists() and not out.is_dir():
-            raise InputError("-o", None, f"'{out}' exists and is not a folder")
+        out = _output_folder(output)
         from bedsim.analysis.summary import analyze, format_table
 
         summary = analyze(list(opts.runs), out, tilt_before=opts.tilt_before,

@@ -18,6 +18,8 @@ import contextlib
 import datetime as _dt
 import math
 import os
+import shlex
+import sys
 from pathlib import Path
 
 import netCDF4
@@ -42,12 +44,41 @@ _FRAME_VARS = (
 )
 
 
+QUIET_FLAGS = ("--resume", "--quiet", "-q")
+"""Command-line flags that do not change what a command writes: left out of
+``history``, so a resumed run's file equals the one never stopped."""
+
+
+def command_line() -> str:
+    """The command that is writing, for ``history``: ``bedsim`` and its
+    arguments as given, less the output (``-o NAME``) and
+    :data:`QUIET_FLAGS` (so the same command into another file writes the
+    same file), or the program that called bedsim's Python API."""
+    prog = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "python"
+    if prog not in ("bedsim", "__main__.py"):
+        return f"{prog}, through the bedsim Python API"
+    args, skip = [], False
+    for a in sys.argv[1:]:
+        if skip or a in QUIET_FLAGS:
+            skip = False
+            continue
+        if a in ("-o", "--output"):
+            skip = True
+            continue
+        if not a.startswith(("-o=", "--output=")):
+            args.append(a)
+    return shlex.join(["bedsim", *args])
+
+
 def provenance_attrs(case, *, d50, d50_number, title):
     """Global attributes every bedsim file carries (no wall-clock time
     except ``date_created``)."""
     return {
         "title": title,
         "Conventions": CONVENTIONS,
+        "source": (f"bedsim {__version__}: discrete-particle simulation of bedload "
+                   "(the model of Schmeeckle and Nelson 2003)"),
+        "history": command_line(),
         "bedsim_version": __version__,
         "seed": int(case.seed),
         "name": case.name,
@@ -59,6 +90,23 @@ def provenance_attrs(case, *, d50, d50_number, title):
         "config": case.to_yaml(),
         "date_created": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
     }
+
+
+def input_files(paths) -> str:
+    """The ``input_files`` attribute: each input file (None skipped) by name
+    and the first 16 hex digits of its SHA-256, joined by ``"; "``."""
+    import hashlib
+
+    parts = []
+    for path in paths:
+        if path is None:
+            continue
+        digest = hashlib.sha256()
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                digest.update(block)
+        parts.append(f"{Path(path).name} sha256:{digest.hexdigest()[:16]}")
+    return "; ".join(parts)
 
 
 def _grain_vars(ds, diameter, fixed):
@@ -192,6 +240,7 @@ class RunWriter:
         self._frames = []
         self._flux = []
         self._flushes = 0
+        self.frames_seen = 0  # frames added by this process
         self._lock = _take_lock(self.final)
         self._attrs = dict(attrs, completed="false")
         self._hiding = None
@@ -218,6 +267,7 @@ class RunWriter:
                 ds["hiding"][:] = self._hiding
 
     def add_frame(self, time, pos, vel, state, n_contacts, u_forcing, xu):
+        self.frames_seen += 1
         self._frames.append((float(time), pos.copy(), vel.copy(), state.copy(), n_contacts.copy(),
                              float(u_forcing), xu.copy()))
 
@@ -437,16 +487,53 @@ def open_netcdf(name):
         raise InputError(name, None, f"cannot be read as NetCDF ({err.strerror or err})") from None
 
 
-def grains_from_file(path, case, frame=-1, allow_partial=False, warn=None) -> Grains:
+BED_KEYS_FREE = ("bed.fix_floor_grains",)
+"""Keys of ``grains`` and ``bed`` a run may set apart from its bed file's
+(applied when the grains are loaded)."""
+
+
+def check_bed_case(name, stored_config, case):
+    """The grain keys (``grains.*``, ``bed.*``) of ``case`` must be those the
+    bed file ``name`` was made with (its ``config`` YAML), so that the run
+    file's stored case describes its grains: an :class:`InputError` naming
+    the first that differs."""
+    import yaml
+
+    try:
+        stored = yaml.safe_load(stored_config)
+    except yaml.YAMLError:
+        return
+    mine = yaml.safe_load(case.to_yaml())
+    if not isinstance(stored, dict):
+        return
+    for section in ("grains", "bed"):
+        theirs, ours = stored.get(section) or {}, mine.get(section) or {}
+        for key in sorted(set(theirs) | set(ours)):
+            full = f"{section}.{key}"
+            if full not in BED_KEYS_FREE and theirs.get(key) != ours.get(key):
+                raise InputError(name, full, f"the bed was made with {full} = "
+                                 f"{theirs.get(key)!r}, the case says {ours.get(key)!r}; "
+                                 "give the case the bed's values (or drop --bed)")
+
+
+def grains_from_file(path, case, frame=-1, allow_partial=False, warn=None,
+                     check_case=False) -> Grains:
     """Grains of a bed or run file (frame ``frame``, the last by default).
-    The file's domain must be the case's; a partial run file is refused
+    The file's domain must be the case's, and with ``check_case`` its grain
+    keys too (:func:`check_bed_case`); a partial run file is refused
     unless ``allow_partial`` (:func:`check_complete`)."""
     name = str(path)
     with open_netcdf(name) as ds:
-        check_complete(name, {k: ds.getncattr(k) for k in ds.ncattrs()}, allow_partial, warn)
+        attrs = {k: ds.getncattr(k) for k in ds.ncattrs()}
+        check_complete(name, attrs, allow_partial, warn)
+        if "time" not in ds.dimensions and "pocket_angle" in ds.variables:
+            raise InputError(name, "time", "a tilt file has no frames of grains to start "
+                             "from: give a bed or run file")
         for var in ("x", "y", "z", "diameter"):
-            if var not in ds.variables:
+            if var not in ds.variables or "time" not in ds.dimensions:
                 raise InputError(name, var, "missing: not a bedsim bed or run file")
+        if check_case and "config" in attrs:
+            check_bed_case(name, str(attrs["config"]), case)
         nt = len(ds.dimensions["time"])
         if nt == 0:
             raise InputError(name, "time", "the file has no frames")
