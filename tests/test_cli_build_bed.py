@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -125,3 +126,22 @@ def test_bad_override_and_bad_output_folder(tmp_path):
     res = bedsim("build-bed", tmp_path / "nope.yaml", "-o", tmp_path / "x.nc")
     assert res.returncode == 2 and "nope.yaml" in res.stderr and "Traceback" not in res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ok.yaml"]
+
+
+@pytest.mark.slow
+def test_a_grain_beyond_the_contact_capacity_is_a_one_line_error(tmp_path):
+    # the paper mixture with seed 3 and 3300 grains puts one grain in touch
+    # with more than MAX_CONTACTS others (buffers that grow are still to come:
+    # until then a clear error, exit 1, and no bed file)
+    from bedsim.core.contacts import MAX_CONTACTS
+
+    configs = Path(__file__).resolve().parent.parent / "configs"
+    out = tmp_path / "bed.nc"
+    res = subprocess.run([sys.executable, "-m", "bedsim", "build-bed",
+                          str(configs / "paper_mixed.yaml"), "--set", "seed=3", "--set",
+                          "bed.count=3300", "-o", str(out), "--quiet"],
+                         capture_output=True, text=True)
+    err = res.stderr.strip()
+    assert res.returncode == 1 and "Traceback" not in err and len(err.splitlines()) == 1, err
+    assert f"MAX_CONTACTS = {MAX_CONTACTS}" in err and "grain " in err
+    assert not out.exists()

@@ -15,7 +15,7 @@ from bedsim.build.dynamic import deposit_dynamic
 from bedsim.build.geometric import REST, deposit_bed
 from bedsim.build.grains import draw_diameters, median_by_number, median_by_volume
 from bedsim.core import rng
-from bedsim.core.contacts import classify_rest
+from bedsim.core.contacts import MAX_CONTACTS, classify_rest
 from bedsim.core.neighbours import allocate, cell_size, fill
 
 
@@ -72,7 +72,10 @@ def rest_states(pos, diameter, length, width, tol):
     bad = classify_rest(pos, radius, n, grid.head, grid.nxt, grid.dims, grid.sizes,
                         float(radius.max()), tol, state, ncontact)
     if bad >= 0:
-        raise DepositionError(f"grain {bad} has more contacts than the buffers hold")
+        raise DepositionError(
+            f"grain {bad} (D = {diameter[bad] * 1e3:.3g} mm) touches more grains than the "
+            f"engine's contact capacity holds (MAX_CONTACTS = {MAX_CONTACTS}); a narrower "
+            "size range or another seed avoids it")
     return state, ncontact.astype(np.int8)
 
 

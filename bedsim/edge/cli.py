@@ -160,12 +160,16 @@ def build_bed_cmd(case_file, output, sets, quiet):
         check_memory(case, build=True)
     except InputError as err:
         _fail(err)
-    from bedsim.build.bed import build_bed
+    from bedsim.build.bed import DepositionError, build_bed
     from bedsim.io.netcdf import write_bed
 
     update, close = _progress("build-bed", quiet)
     try:
         bed = build_bed(case, progress=update)
+    except DepositionError as err:  # a limit of the builder, not bad input
+        close()
+        click.echo(f"bedsim: build-bed: {err}", err=True)
+        sys.exit(1)
     finally:
         close()
     write_bed(out, bed, case)
