@@ -16,7 +16,7 @@ from bedsim.build.bed import build_bed
 from bedsim.build.grains import median_by_number, median_by_volume
 from bedsim.core.forcing import Forcing, make_forcing
 from bedsim.core.records import Grains
-from bedsim.driver.guards import GuardError
+from bedsim.driver.guards import GuardError, pair_gaps
 from bedsim.driver.simulation import Schedule, Simulation
 from bedsim.edge.errors import InputError
 from bedsim.io import checkpoint
@@ -50,16 +50,16 @@ def check_scene(case) -> None:
     pos = np.array([[p.x, p.y, p.z] for p in ps])
     r = np.array([p.diameter for p in ps]) / 2.0
     tol = case.collisions.tolerance
-    for i in range(len(ps) - 1):
-        d = pos[i + 1:] - pos[i]
-        d[:, 0] -= length * np.round(d[:, 0] / length)
-        d[:, 1] -= width * np.round(d[:, 1] / width)
-        gap = np.sqrt((d * d).sum(axis=1)) - (r[i] + r[i + 1:])
-        j = int(np.argmin(gap))
-        if gap[j] < -tol:
-            raise InputError(where, f"scene.particles[{i + 1 + j}]",
-                             f"overlaps scene.particles[{i}] by {-gap[j]:.3g} m (more than "
-                             f"collisions.tolerance = {tol:g} m); grains may touch, not overlap")
+    i, j, gap = pair_gaps(pos, r, length, width)
+    over = gap < -tol
+    if over.any():
+        # the first grain (by index) that overlaps a later one, and its deepest overlap
+        first = int(i[over].min())
+        mine = np.flatnonzero(over & (i == first))
+        k = mine[int(np.argmin(gap[mine]))]
+        raise InputError(where, f"scene.particles[{int(j[k])}]",
+                         f"overlaps scene.particles[{first}] by {-gap[k]:.3g} m (more than "
+                         f"collisions.tolerance = {tol:g} m); grains may touch, not overlap")
 
 
 def grains_from_scene(case) -> Grains:
@@ -72,10 +72,15 @@ def grains_from_scene(case) -> Grains:
                   fixed=np.array([bool(p.fixed) for p in ps]))
 
 
+def series_file(case):
+    """The forcing series file of the case (``forcing.file``), or None."""
+    return case.forcing.file if case.forcing.kind == "series" else None
+
+
 def load_forcing(case, sample_dt: float | None = None) -> Forcing:
     """The :class:`Forcing` of a validated case, reading ``forcing.file``
     when the kind is ``series`` (see :func:`bedsim.core.forcing.make_forcing`)."""
-    series = read_series(str(case.forcing.file)) if case.forcing.kind == "series" else None
+    series = read_series(str(series_file(case))) if series_file(case) is not None else None
     return make_forcing(case, sample_dt, series=series)
 
 
@@ -197,9 +202,8 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         attrs["momentum_unaccounted"] = float("nan")
         attrs["u_bar"] = float(forcing.u_bar)
         attrs["u_star"] = float(forcing.ustar)
-        series = case.forcing.file if case.forcing.kind == "series" else None
         from_bed = bed_path if case.scene.particles is None else None
-        attrs["input_files"] = input_files([from_bed, series])
+        attrs["input_files"] = input_files([from_bed, series_file(case)])
         attrs["grains_from"] = ("scene.particles" if case.scene.particles is not None
                                 else "bed file" if bed_path is not None else "built from the case")
     else:
@@ -209,7 +213,7 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
                        resume=None if saved is None else (chunks, hiding))
     ends, fluxes = meta["flux_ends"], meta["flux"]  # every flux bin so far
     every = case.output.checkpoint_interval
-    last_checkpoint = [sim.time if saved is not None else -math.inf]
+    last_checkpoint = sim.time if saved is not None else -math.inf
 
     def frame():
         _test_corrupt(sim, writer.frames_seen)
@@ -235,11 +239,12 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         return extra
 
     def flush():
+        nonlocal last_checkpoint
         stopping = should_stop is not None and should_stop()
         state = None
-        if stopping or sim.time >= last_checkpoint[0] + every - 1e-9 * case.time.dt:
+        if stopping or sim.time >= last_checkpoint + every - 1e-9 * case.time.dt:
             state = (sim.checkpoint_arrays(), meta)
-            last_checkpoint[0] = sim.time
+            last_checkpoint = sim.time
         writer.flush(sim.hiding_ratio(), run_attrs(), state)
 
     try:

@@ -32,6 +32,29 @@ def _state(state, i) -> str:
     return _NAMES[s - 1] if 1 <= s <= len(_NAMES) else f"state {s}"
 
 
+def pair_gaps(pos, radius, length, width):
+    """Surface gaps [m] of every pair of grains whose centres lie within
+    twice the largest radius (periodic in x and y): ``(i, j, gap)``, each
+    (P,), with ``i < j``; negative gaps are overlaps. pos : (N, 3) [m], x
+    and y inside the box; radius : (N,) [m]."""
+    empty = np.zeros(0, dtype=np.int64)
+    if len(radius) < 2:
+        return empty, empty, np.zeros(0)
+    rmax = float(radius.max())
+    z = pos[:, 2] - min(float(pos[:, 2].min()), 0.0)
+    data = np.column_stack([np.mod(pos[:, 0], length), np.mod(pos[:, 1], width), z])
+    # a box tall enough that no pair is found through the top and bottom
+    tree = cKDTree(data, boxsize=[length, width, float(z.max()) + 4.0 * rmax + 1.0])
+    pairs = tree.query_pairs(2.0 * rmax, output_type="ndarray")
+    if pairs.size == 0:
+        return empty, empty, np.zeros(0)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = pos[j] - pos[i]
+    d[:, 0] -= length * np.round(d[:, 0] / length)
+    d[:, 1] -= width * np.round(d[:, 1] / width)
+    return i, j, np.sqrt((d * d).sum(axis=1)) - radius[i] - radius[j]
+
+
 def first_fault(pos, vel, radius, state, sup, length, width, tol, step, time):
     """The first broken guard as a message, or None.
 
@@ -46,22 +69,9 @@ def first_fault(pos, vel, radius, state, sup, length, width, tol, step, time):
         near = [int(j) for j in sup[i] if j >= 0]
         return (f"grain {i} ({_state(state, i)}) has a position or velocity that is not a "
                 f"number {where}; its supports: {near if near else 'none'}")
-    n = len(radius)
-    if n < 2:
+    i, j, gap = pair_gaps(pos, radius, length, width)
+    if gap.size == 0:
         return None
-    rmax = float(radius.max())
-    z = pos[:, 2] - min(float(pos[:, 2].min()), 0.0)
-    data = np.column_stack([np.mod(pos[:, 0], length), np.mod(pos[:, 1], width), z])
-    # a box tall enough that no pair is found through the top and bottom
-    tree = cKDTree(data, boxsize=[length, width, float(z.max()) + 4.0 * rmax + 1.0])
-    pairs = tree.query_pairs(2.0 * rmax, output_type="ndarray")
-    if pairs.size == 0:
-        return None
-    i, j = pairs[:, 0], pairs[:, 1]
-    d = pos[j] - pos[i]
-    d[:, 0] -= length * np.round(d[:, 0] / length)
-    d[:, 1] -= width * np.round(d[:, 1] / width)
-    gap = np.sqrt((d * d).sum(axis=1)) - radius[i] - radius[j]
     k = int(np.argmin(gap))
     if gap[k] >= -OVERLAP_TOLERANCES * tol:
         return None

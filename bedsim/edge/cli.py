@@ -196,21 +196,20 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
     """Integrate every grain through time and write RUN.nc."""
     # HDF5 reads this once, when it starts: before netCDF4 is imported
     os.environ["HDF5_USE_FILE_LOCKING"] = "FALSE"
-    from bedsim.commands.run import check_scene, load_forcing, resume_point
+    from bedsim.commands.run import load_forcing, series_file
     from bedsim.edge.case import load_case
+    from bedsim.io import checkpoint
     from bedsim.io.netcdf import is_partial, open_netcdf, partial_path
 
     try:
         case = load_case(case_file, sets)
-        series = case.forcing.file if case.forcing.kind == "series" else None
         out = _output_path(output, inputs=[("--bed", bed_file), ("CASE.yaml", case_file),
-                                           ("forcing.file", series)])
+                                           ("forcing.file", series_file(case))])
         from bedsim.edge.memory import check_memory
 
         check_memory(case, build=bed_file is None and case.scene.particles is None)
-        check_scene(case)
-        forcing = load_forcing(case)  # a bad series file fails here, before anything is written
-        if resume and resume_point(case, out, forcing) is None:
+        load_forcing(case)  # a bad series file fails here, before anything is written
+        if resume and not checkpoint.has_state(out):
             if out.exists() and not partial_path(out).exists():
                 with open_netcdf(str(out)) as ds:
                     done = not is_partial(out, {k: ds.getncattr(k) for k in ds.ncattrs()})
@@ -228,14 +227,15 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
         _fail(err)
     from bedsim.commands.run import execute
     from bedsim.driver.guards import GuardError
+    from bedsim.driver.simulation import Schedule
 
     update, close = _progress("run", quiet, unit="step", dt=case.time.dt)
     try:
         with _StopOnSignal() as stop:
             sim = execute(case, out, bed_path=bed_file, progress=update, allow_partial=True,
                           resume=resume, should_stop=stop)
-    except InputError as err:  # another run holds the output's lock
-        _fail(err)
+    except InputError as err:  # found before anything is written: scene grains that
+        _fail(err)            # overlap, a checkpoint of another case, the output's lock held
     except GuardError as err:
         close()
         click.echo(f"bedsim: run stopped: {err}; the frames before it are in "
@@ -243,7 +243,7 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
         sys.exit(1)
     finally:
         close()
-    if stop.signum is not None and sim.step < int(round(case.time.duration / case.time.dt)):
+    if stop.signum is not None and sim.step < Schedule.of(case).total:
         again = shlex.join(["bedsim", *sys.argv[1:]] + ([] if resume else ["--resume"]))
         click.echo(f"bedsim: {signal.Signals(stop.signum).name}: stopped at t = {sim.time:.6g} s "
                    f"after a checkpoint in {partial_path(out)}; go on with: {again}", err=True)

@@ -121,13 +121,17 @@ def write_state(target, arrays: dict, *, chunks: int, meta: dict, attrs: dict,
                        head=np.array(json.dumps(head))))
 
 
+def has_state(target) -> bool:
+    """Is there a checkpoint of ``target`` to resume from?"""
+    return (folder(target) / STATE).exists()
+
+
 def read_state(target):
     """The last checkpoint of ``target``: ``(arrays, chunks, meta, attrs,
     hiding)``, or None if there is none."""
-    path = folder(target) / STATE
-    if not path.exists():
+    if not has_state(target):
         return None
-    with np.load(path) as z:
+    with np.load(folder(target) / STATE) as z:
         arrays = {k: z[k] for k in z.files if k not in ("head", "hiding")}
         head = json.loads(str(z["head"]))
         hiding = z["hiding"]
