@@ -129,11 +129,11 @@ def test_bad_override_and_bad_output_folder(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_grain_beyond_the_contact_capacity_is_a_one_line_error(tmp_path):
+def test_the_paper_mixture_whose_grain_touched_more_than_32_builds(tmp_path):
     # the paper mixture with seed 3 and 3300 grains puts one grain in touch
-    # with more than MAX_CONTACTS others (buffers that grow are still to come:
-    # until then a clear error, exit 1, and no bed file)
-    from bedsim.core.contacts import MAX_CONTACTS
+    # with more than 32 others, the engine's old fixed contact capacity (then
+    # a DepositionError); the capacity now follows from the size range
+    import netCDF4
 
     configs = Path(__file__).resolve().parent.parent / "configs"
     out = tmp_path / "bed.nc"
@@ -141,7 +141,8 @@ def test_a_grain_beyond_the_contact_capacity_is_a_one_line_error(tmp_path):
                           str(configs / "paper_mixed.yaml"), "--set", "seed=3", "--set",
                           "bed.count=3300", "-o", str(out), "--quiet"],
                          capture_output=True, text=True)
-    err = res.stderr.strip()
-    assert res.returncode == 1 and "Traceback" not in err and len(err.splitlines()) == 1, err
-    assert f"MAX_CONTACTS = {MAX_CONTACTS}" in err and "grain " in err
-    assert not out.exists()
+    assert res.returncode == 0, res.stderr
+    with netCDF4.Dataset(out) as ds:
+        n_contacts = ds["n_contacts"][0, :]
+        assert len(n_contacts) == 3300
+        assert n_contacts.max() > 32

@@ -15,7 +15,7 @@ from bedsim.build.dynamic import deposit_dynamic
 from bedsim.build.geometric import REST, deposit_bed
 from bedsim.build.grains import draw_diameters, median_by_number, median_by_volume
 from bedsim.core import rng
-from bedsim.core.contacts import MAX_CONTACTS, classify_rest
+from bedsim.core.contacts import classify_rest, contact_capacity
 from bedsim.core.neighbours import allocate, cell_size, fill
 
 
@@ -28,7 +28,7 @@ class Bed:
     pos : (N, 3) float64, centres [m], x in [0, L), y in [0, W)
     diameter : (N,) float64 [m]
     state : (N,) int8, 4 (at rest, able to move) or 5 (locked)
-    n_contacts : (N,) int8, touching neighbours, the floor counted as one
+    n_contacts : (N,) int16, touching neighbours, the floor counted as one
     fixed : (N,) int8, 1 for grains that never move
     legs : (N,) int32, fall and roll legs each drop took (diagnostic)
     length, width : float, the periodic box [m]
@@ -59,7 +59,7 @@ def rest_states(pos, diameter, length, width, tol):
     """States 4/5 and contact counts of grains at rest.
 
     pos : (N, 3) [m]; diameter : (N,) [m]; tol : touching tolerance [m].
-    Returns ``(state, n_contacts)``, both (N,) int8.
+    Returns ``(state, n_contacts)``, (N,) int8 and int16.
     """
     n = len(diameter)
     radius = np.ascontiguousarray(diameter, dtype=np.float64) / 2.0
@@ -74,9 +74,9 @@ def rest_states(pos, diameter, length, width, tol):
     if bad >= 0:
         raise DepositionError(
             f"grain {bad} (D = {diameter[bad] * 1e3:.3g} mm) touches more grains than the "
-            f"engine's contact capacity holds (MAX_CONTACTS = {MAX_CONTACTS}); a narrower "
-            "size range or another seed avoids it")
-    return state, ncontact.astype(np.int8)
+            f"contact capacity of this mixture ({contact_capacity(radius, tol)}) allows: the "
+            "grains overlap beyond the contact tolerance")
+    return state, ncontact.astype(np.int16)
 
 
 def build_bed(case, progress=None) -> Bed:

@@ -37,7 +37,7 @@ import numpy as np
 
 from bedsim.core.contacts import (
     CONE_TOL,
-    MAX_CONTACTS,
+    contact_capacity,
     contacts_near,
     descent_direction,
     settled_filter,
@@ -197,16 +197,15 @@ def _tangent(d, basis0, basis1, nb, t):
 
 
 @jit
-def settle(i, pos, radius, head, nxt, dims, sizes, r_max, tol, top_level, bufs_i, bufs_f):
+def settle(i, pos, radius, head, nxt, dims, sizes, r_max, tol, top_level, rows):
     """Drop grain ``i`` from above ``pos[i, :2]`` and follow it until it rests.
 
     Grains ``0 .. i-1`` are settled and in the cell list. On return
-    ``pos[i]`` is the rest position [m]. Returns ``(status, legs)``.
+    ``pos[i]`` is the rest position [m]. ``rows`` = ``(cand, idx, normals,
+    dinv)`` are the work arrays of :func:`bedsim.core.contacts.contacts_near`.
+    Returns ``(status, legs)``.
     """
-    cand = bufs_i[0]
-    idx = bufs_i[1]
-    normals = bufs_f[0:MAX_CONTACTS]
-    rows = (cand, idx, normals, np.empty(MAX_CONTACTS))
+    cand, idx, normals = rows[0], rows[1], rows[2]
     grid = Grid(head, nxt, dims, sizes)
     settled = settled_filter(i)
     r = radius[i]
@@ -217,7 +216,7 @@ def settle(i, pos, radius, head, nxt, dims, sizes, r_max, tol, top_level, bufs_i
     ax = np.empty(3)
     t = np.empty(3)
     d = np.empty(3)
-    lam = np.empty(MAX_CONTACTS)
+    lam = np.empty(idx.shape[0])
     g = np.array([0.0, 0.0, -1.0])
     end_a = np.empty(3)
     end_b = np.empty(3)
@@ -318,15 +317,17 @@ def deposit(pos, radius, start, n, head, nxt, dims, sizes, r_max, tol, status, l
     """Settle grains ``start .. n-1`` in order (``pos[:, :2]`` holds their drop
     positions on entry). Returns the number of grains settled and in the cell
     list; less than ``n`` means the grid overflowed (regrow, then resume)."""
-    bufs_i = np.empty((2, 4096), dtype=np.int64)
-    bufs_f = np.empty((MAX_CONTACTS, 3))
+    cap = contact_capacity(radius, tol)
+    # a search gathers each grain at most once; contacts up to the mixture's capacity
+    rows = (np.empty(max(n, 1), dtype=np.int64), np.empty(cap, dtype=np.int64),
+            np.empty((cap, 3)), np.empty(cap))
     top_level = -1
     hz = sizes[2]
     for j in range(start):
         top_level = max(top_level, int(pos[j, 2] / hz))
     for i in range(start, n):
         st, nl = settle(i, pos, radius, head, nxt, dims, sizes, r_max, tol, top_level,
-                        bufs_i, bufs_f)
+                        rows)
         status[i] = st
         legs[i] = nl
         if not insert(i, pos, head, nxt, dims, sizes):

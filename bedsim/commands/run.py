@@ -17,7 +17,7 @@ from bedsim.build.grains import median_by_number, median_by_volume
 from bedsim.core.forcing import Forcing, make_forcing
 from bedsim.core.records import Grains
 from bedsim.driver.guards import GuardError, pair_gaps
-from bedsim.driver.simulation import Schedule, Simulation
+from bedsim.driver.simulation import BufferOverflow, Schedule, Simulation
 from bedsim.edge.errors import InputError
 from bedsim.io import checkpoint
 from bedsim.io.forcing_files import read_series
@@ -257,6 +257,9 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
                        should_stop=should_stop)
         if done:
             writer.finish()  # Simulation.run flushed once more at its end
+    except BufferOverflow:
+        writer.flush(sim.hiding_ratio(), run_attrs())  # the good frames, no checkpoint
+        raise
     finally:
         writer.release()  # a run stopped early leaves OUT.part and its checkpoint
     return sim

@@ -51,10 +51,10 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from bedsim.core.contacts import CONE_TOL, MAX_CONTACTS, contact_buffers, contacts_of, in_cone, nnls
+from bedsim.core.contacts import CONE_TOL, contact_buffers, contacts_of, in_cone, nnls
 from bedsim.core.jit import jit
 from bedsim.core.state import RESTING
-from bedsim.core.step.buffers import make_scratch
+from bedsim.core.step.buffers import scratch_for
 from bedsim.core.step.rest import rest_holds
 from bedsim.core.step.supports import resting_contacts
 
@@ -95,7 +95,7 @@ def carries_another(pos, radius, head, nxt, dims, sizes, r_max, tol, out):
     """``out[i]`` True when a touching neighbour of grain ``i`` has its
     centre higher than ``i``'s (it leans on ``i``). Returns -1, or the first
     grain whose contact buffers overflowed."""
-    bufs = contact_buffers(radius.shape[0])
+    bufs = contact_buffers(radius, tol)
     normals = bufs[2]
     for i in range(len(radius)):
         k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
@@ -169,9 +169,9 @@ def exact_angles(sel, pos, radius, head, nxt, dims, sizes, r_max, tol, angle, ca
     """:func:`critical_tilt` of the grains ``sel`` (every other grain fixed)
     into ``angle`` [rad] and ``carriers``. Returns -1, or the first grain
     whose contact buffers overflowed."""
-    bufs = contact_buffers(radius.shape[0])
+    bufs = contact_buffers(radius, tol)
     normals = bufs[2]
-    lam = np.empty(MAX_CONTACTS)
+    lam = np.empty(normals.shape[0])
     for p in range(len(sel)):
         i = sel[p]
         k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
@@ -187,8 +187,8 @@ def rests_at_tilt(sel, alive, g, grid, flow, prm, out):
     the grains ``sel[p]`` with ``alive[p]``: ``out[p]`` True if it stays.
     ``g.fixed`` should be all True, so that every neighbour counts as a
     support. Returns -1, or the first grain whose buffers overflowed."""
-    scr = make_scratch(flow.zeta.shape[0])
-    lam = np.empty(MAX_CONTACTS)
+    scr = scratch_for(g, flow.zeta.shape[0], prm.tol)
+    lam = np.empty(scr.idx.shape[0])
     scr.fac[:] = 1.0
     scr.mk[:] = -1
     for p in range(len(sel)):

@@ -27,6 +27,8 @@ Everything here rests on one small non-negative least-squares problem
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from bedsim.core.geometry import moved, separation
@@ -38,9 +40,65 @@ from bedsim.core.state import FLOOR, LOCKED, RESTING
 CONE_TOL = 1e-9
 """Residual below which a unit vector counts as inside a cone of unit normals."""
 
-MAX_CONTACTS = 32
-"""Capacity of per-grain contact buffers (equal spheres have at most 12; the
-largest grain of a wide mixture can touch more than 24 small ones)."""
+GAP_TOLERANCES = 10.0
+"""Largest surface gap, in contact tolerances, that any search of the engine
+counts as a contact (a grain just hit by a moving one: the event loop's
+``TOUCH_TOL_SCALE``)."""
+
+OVERLAP_TOLERANCES = 10.0
+"""Largest overlap of two grains, in contact tolerances, that a run goes on
+with (the runtime guard stops it beyond; the engine keeps overlaps within
+one)."""
+
+
+@jit
+def capacity_bound(r_big, r_small, gap, overlap):
+    """Most neighbours of radius at least ``r_small`` [m] that a sphere of
+    radius ``r_big`` [m] can touch, with gaps below ``gap`` [m] and no two of
+    them (nor one and the sphere) overlapping by more than ``overlap`` [m].
+
+    Shrink every neighbour to the ball of radius ``rho = r_small`` inside it
+    that touches it where it is nearest the sphere. Two such balls overlap by
+    no more than their neighbours do (their common part lies in the
+    neighbours' lens, a slab ``overlap`` thick), so their centres lie at least
+    ``s = 2 rho - overlap`` apart, at distances ``a`` from the sphere's
+    centre within ``[A - overlap, A + gap]``, ``A = r_big + rho``. From
+    ``s^2 = (a - b)^2 + 2ab (1 - cos theta)`` the directions of two
+    neighbours are at least ``theta`` apart with
+    ``1 - cos theta >= c = (s^2 - (overlap + gap)^2) / (2 (A + gap)^2)``.
+    Caps of half-angle ``theta / 2`` about them are disjoint on the unit
+    sphere, each of solid angle ``2 pi (1 - cos(theta / 2))``, so at most
+    ``2 / (1 - sqrt(1 - c / 2))`` fit. (Equal spheres: 14, against the
+    kissing number 12; large ratios approach hexagonal packing of the caps
+    within 10 %.) Returns -1 when no bound follows (``c <= 0``)."""
+    rho = r_small
+    a_big = r_big + rho
+    s = 2.0 * rho - overlap
+    c = (s * s - (overlap + gap) ** 2) / (2.0 * (a_big + gap) ** 2)
+    if s <= 0.0 or c <= 0.0:
+        return -1
+    c = min(c, 2.0)
+    return int(math.floor(2.0 / (1.0 - math.sqrt(1.0 - 0.5 * c)) + 1e-9))
+
+
+@jit
+def contact_capacity(radius, tol):
+    """Capacity of the per-grain contact buffers for grains of radii
+    ``radius`` (N,) [m] and contact tolerance ``tol`` [m]: the neighbours the
+    largest grain can touch (:func:`capacity_bound`, gaps up to
+    ``GAP_TOLERANCES`` and overlaps up to ``OVERLAP_TOLERANCES`` tolerances)
+    plus the floor, and never more than there are grains plus the floor.
+    More contacts than this cannot occur while the grains keep within those
+    overlaps, so no search overflows silently: one that would is reported."""
+    n = radius.shape[0]
+    if n == 0:
+        return 1
+    r_big = radius.max()
+    r_small = radius.min()
+    bound = capacity_bound(r_big, r_small, GAP_TOLERANCES * tol, OVERLAP_TOLERANCES * tol)
+    if bound < 0 or bound > n:
+        return n + 1
+    return bound + 1
 
 
 @jit
@@ -345,12 +403,16 @@ def contacts_near(i, x, r, reach, tol, pos, radius, grid, flt, rows):
 
 
 @jit
-def contact_buffers(n):
-    """Work arrays of :func:`contacts_of` for a bed of ``n`` grains:
-    ``(cand, idx, normals, dinv, filter)``, the filter made once here rather
-    than at every search."""
-    return (np.empty(4096, dtype=np.int64), np.empty(MAX_CONTACTS, dtype=np.int64),
-            np.empty((MAX_CONTACTS, 3)), np.empty(MAX_CONTACTS), settled_filter(n))
+def contact_buffers(radius, tol):
+    """Work arrays of :func:`contacts_of` for the grains of radii ``radius``
+    (N,) [m] with contact tolerance ``tol`` [m]: ``(cand, idx, normals, dinv,
+    filter)``, room for every grain as a candidate (a search never visits a
+    grain twice) and :func:`contact_capacity` contacts; the filter made once
+    here rather than at every search."""
+    n = radius.shape[0]
+    cap = contact_capacity(radius, tol)
+    return (np.empty(max(n, 1), dtype=np.int64), np.empty(cap, dtype=np.int64),
+            np.empty((cap, 3)), np.empty(cap), settled_filter(n))
 
 
 @jit
@@ -369,7 +431,7 @@ def classify_rest(pos, radius, n, head, nxt, dims, sizes, r_max, tol, state, nco
     """States of grains at rest: 5 (locked) or 4 (able to move), and their
     number of contacts (floor included). Returns -1, or the first grain whose
     contact buffers overflowed."""
-    bufs = contact_buffers(radius.shape[0])
+    bufs = contact_buffers(radius, tol)
     normals = bufs[2]
     for i in range(n):
         k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
@@ -386,7 +448,7 @@ def count_contacts(pos, radius, n, head, nxt, dims, sizes, r_max, tol, out):
     ``out`` (n,). Returns -1, or the first grain whose buffers overflowed.
     (The contacts of :func:`classify_rest` without its locked test, which
     costs most of it: this runs at every output frame.)"""
-    bufs = contact_buffers(radius.shape[0])
+    bufs = contact_buffers(radius, tol)
     for i in range(n):
         k = contacts_of(i, pos, radius, head, nxt, dims, sizes, r_max, tol, bufs)
         if k < 0:
@@ -404,7 +466,7 @@ def recount_contacts(pos, old, radius, n, head, nxt, dims, sizes, r_max, tol, ou
     moved, so every grain within reach of where a moved grain was or now is
     is counted afresh, and the rest keep theirs. Returns -1, or the first
     grain whose buffers overflowed (then count everything afresh)."""
-    bufs = contact_buffers(radius.shape[0])
+    bufs = contact_buffers(radius, tol)
     cand = bufs[0]
     dirty = np.zeros(n, dtype=np.bool_)
     for i in range(n):

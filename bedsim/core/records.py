@@ -49,7 +49,7 @@ Verdicts = namedtuple("Verdicts", [
     "u_hi",    # (N,) float64 [m/s] highest one
     "makers",  # (N, ns) int64 wake maker of each slice (-1 none; buried_code(j) buried by j)
     "ratios",  # (N, ns) float64 l_d / h_p of each slice's wake maker (inf none)
-    "looked",  # (N, 2 + MAX_CONTACTS) int64: step last looked at, contact count, contacts
+    "looked",  # (N, 2 + K) int64: step last looked at, contact count, contacts
 ])
 """The cached verdicts of resting grains (the shortcuts; unused with
 ``engine.direct``)."""
@@ -87,11 +87,11 @@ Ledger = namedtuple("Ledger", [
 """What a step accumulates for the driver."""
 
 Scratch = namedtuple("Scratch", [
-    "cand",  # (8192,) int64 neighbour candidates of a search
-    "wc",    # (4096,) int64 wake candidates of the moving grain
-    "idx",   # (MAX_CONTACTS,) int64 contacts: grain index or FLOOR
-    "nrm",   # (MAX_CONTACTS, 3) float64 contact normals, from the contact toward the grain
-    "dinv",  # (MAX_CONTACTS,) float64 1 / (r + r_j) [1/m], 0 for the floor
+    "cand",  # (N,) int64 neighbour candidates of a search (one never visits a grain twice)
+    "wc",    # (2N + 2,) int64 wake candidates of a grain: makers, burying grains, count
+    "idx",   # (K,) int64 contacts: grain index or FLOOR (K: contacts.contact_capacity)
+    "nrm",   # (K, 3) float64 contact normals, from the contact toward the grain
+    "dinv",  # (K,) float64 1 / (r + r_j) [1/m], 0 for the floor
     "fac",   # (ns,) float64 wake factor of each slice
     "mk",    # (ns,) int64 wake maker of each slice
     "rt",    # (ns,) float64 l_d / h_p of each slice's maker
@@ -101,6 +101,8 @@ Scratch = namedtuple("Scratch", [
              # loop's state (x1, v1) [0] and in its trial state (xs, vs) [1]
     "pend",  # (N_SOURCES, 3) float64 [N s] impulses of the moving grain's step so far,
              # booked into the ledger when the step is written back
+    "fault",  # (2,) int64 a buffer that overflowed (OVERFLOW_* of step.buffers, 0 none)
+              # and the grain whose search it was
 ])
 """Buffers one grain's work needs, reused from grain to grain."""
 

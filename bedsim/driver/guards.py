@@ -15,9 +15,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from bedsim.core.contacts import OVERLAP_TOLERANCES
 from bedsim.core.state import STATE_MEANINGS
-
-OVERLAP_TOLERANCES = 10.0
 
 _NAMES = STATE_MEANINGS.split()
 
@@ -27,7 +26,8 @@ class GuardError(RuntimeError):
     step, its state and its neighbour."""
 
 
-def _state(state, i) -> str:
+def state_name(state, i) -> str:
+    """The name of grain ``i``'s state (``moving``, ``resting``, ...)."""
     s = int(state[i])
     return _NAMES[s - 1] if 1 <= s <= len(_NAMES) else f"state {s}"
 
@@ -67,7 +67,7 @@ def first_fault(pos, vel, radius, state, sup, length, width, tol, step, time):
     if not finite.all():
         i = int(np.flatnonzero(~finite)[0])
         near = [int(j) for j in sup[i] if j >= 0]
-        return (f"grain {i} ({_state(state, i)}) has a position or velocity that is not a "
+        return (f"grain {i} ({state_name(state, i)}) has a position or velocity that is not a "
                 f"number {where}; its supports: {near if near else 'none'}")
     i, j, gap = pair_gaps(pos, radius, length, width)
     if gap.size == 0:
@@ -76,6 +76,6 @@ def first_fault(pos, vel, radius, state, sup, length, width, tol, step, time):
     if gap[k] >= -OVERLAP_TOLERANCES * tol:
         return None
     a, b = int(i[k]), int(j[k])
-    return (f"grain {a} ({_state(state, a)}) overlaps grain {b} ({_state(state, b)}) by "
+    return (f"grain {a} ({state_name(state, a)}) overlaps grain {b} ({state_name(state, b)}) by "
             f"{-gap[k]:.3g} m, more than {OVERLAP_TOLERANCES:g} x collisions.tolerance "
             f"({tol:g} m), {where}")

@@ -25,15 +25,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bedsim.core.contacts import MAX_CONTACTS, count_contacts, recount_contacts
+from bedsim.core.contacts import (
+    OVERLAP_TOLERANCES,
+    contact_capacity,
+    count_contacts,
+    recount_contacts,
+)
 from bedsim.core.drag import slice_areas
 from bedsim.core.forcing import Forcing
 from bedsim.core.neighbours import allocate, cell_size, fill
 from bedsim.core.params import make_params
 from bedsim.core.records import Flow, GrainArrays, Grains, Grid, Ledger, Verdicts
 from bedsim.core.state import NONE, RESTING, STALE
-from bedsim.core.step import diagnostics, loop, momentum
+from bedsim.core.step import buffers, diagnostics, loop, momentum
 from bedsim.driver import guards
+
+
+class BufferOverflow(guards.GuardError):
+    """A search overflowed one of the engine's buffers: the message names the
+    grain, the step, its state, the buffer and its size. The buffers are sized
+    so that this cannot happen while grains keep within the overlap the
+    runtime guard allows (docs/engine.md, "Buffers"); it is an error, never
+    a silent fallback."""
 
 
 @dataclass(frozen=True)
@@ -99,6 +112,9 @@ class Simulation:
         area, zeta = slice_areas(case.wake.slices)
         self.flow = Flow(useries=forcing.u, zeta=zeta, area=area)
         ns = len(zeta)
+        # room for every contact a grain of this mixture can have
+        # (contacts.contact_capacity; the step loop's buffers are the same size)
+        self.contact_capacity = int(contact_capacity(radius, case.collisions.tolerance))
         self.verdicts = Verdicts(
             valid=np.full(n, STALE, dtype=np.int8),
             u_lo=np.zeros(n),
@@ -106,7 +122,7 @@ class Simulation:
             makers=np.full((n, ns), -1, dtype=np.int64),
             ratios=np.full((n, ns), np.inf),
             # when each resting grain was last looked at, and its contacts then
-            looked=np.full((n, 2 + MAX_CONTACTS), -10, dtype=np.int64),
+            looked=np.full((n, 2 + self.contact_capacity), -10, dtype=np.int64),
         )
         # event counters, then phase cycles; the impulse of each momentum source
         self.ledger = Ledger(crossing=np.zeros(1),
@@ -171,22 +187,38 @@ class Simulation:
     def classify(self):
         """States at the current time, nothing moved (frame 0)."""
         while True:
-            code = loop.classify_initial(self.time, self.grains, self.verdicts, self.grid,
-                                         self.flow, self.prm, self.ledger, self.step)
+            code, fault = loop.classify_initial(self.time, self.grains, self.verdicts, self.grid,
+                                                self.flow, self.prm, self.ledger, self.step)
             if code == loop.OK:
                 return
+            self._check_buffers(code, fault)
             self._grid(float(self.pos[:, 2].max()))
 
     def advance(self, nsteps: int):
         """Advance ``nsteps`` steps (regrowing the cell grid when grains rise)."""
         left = int(nsteps)
         while left > 0:
-            done, code = loop.run_steps(left, self.step, self.grains, self.verdicts, self.grid,
-                                        self.flow, self.prm, self.ledger)
+            done, code, fault = loop.run_steps(left, self.step, self.grains, self.verdicts,
+                                               self.grid, self.flow, self.prm, self.ledger)
             self.step += done
             left -= done
+            self._check_buffers(code, fault)
             if code == loop.GRID_OVERFLOW:
                 self._grid(float(self.pos[:, 2].max()))
+
+    def _check_buffers(self, code, fault):
+        """Raise :class:`BufferOverflow` for the loop's ``BUFFER_OVERFLOW``."""
+        if code != buffers.BUFFER_OVERFLOW:
+            return
+        which, i = int(fault[0]), int(fault[1])
+        sizes = {buffers.OVERFLOW_CONTACTS: f"{self.contact_capacity} contacts per grain",
+                 buffers.OVERFLOW_WAKE: f"{2 * len(self.radius) + 2} wake candidates",
+                 buffers.OVERFLOW_CANDIDATES: f"{len(self.radius)} neighbour candidates"}
+        raise BufferOverflow(
+            f"grain {i} at step {self.step} ({guards.state_name(self.state, i)}): its search "
+            f"overflowed the buffer of {buffers.OVERFLOW_NAMES[which]} (room for "
+            f"{sizes.get(which, '?')}, enough unless grains overlap by more than "
+            f"{OVERLAP_TOLERANCES:g} x collisions.tolerance)")
 
     def run(self, schedule: Schedule, *, on_frame=None, on_bin=None, on_flush=None,
             progress=None, frames_taken=1, should_stop=None) -> bool:
@@ -285,7 +317,7 @@ class Simulation:
         return v
 
     def contacts_now(self):
-        """Contacts of every grain now (int8, floor counted), recounted only
+        """Contacts of every grain now (int16, floor counted), recounted only
         around the grains that moved since the last call."""
         n = len(self.radius)
         g = self.filled_grid()
@@ -293,18 +325,26 @@ class Simulation:
                 self.case.collisions.tolerance)
         if self._contacts_memory is None:
             out = np.zeros(n, dtype=np.int64)
-            count_contacts(self.pos, *args, out)
+            bad = count_contacts(self.pos, *args, out)
         else:
             old, out = self._contacts_memory
-            recount_contacts(self.pos, old, *args, out)
+            bad = recount_contacts(self.pos, old, *args, out)
+        if bad >= 0:
+            self._check_buffers(buffers.BUFFER_OVERFLOW, (buffers.OVERFLOW_CONTACTS, bad))
         self._contacts_memory = (self.pos.copy(), out)
-        return out.astype(np.int8)
+        return out.astype(np.int16)
 
     def sample_hiding(self):
         """Add ``U_r^2`` and ``U_0^2`` of every grain at the current time to
         the per-grain sums (the paper's hiding measure, Fig. 10)."""
-        diagnostics.sample_hiding(self.time, self.grains, self.grid, self.flow, self.prm,
-                                  self.ur2_sum, self.u02_sum, *self._hiding_memory)
+        while True:
+            code, fault = diagnostics.sample_hiding(self.time, self.grains, self.grid, self.flow,
+                                                    self.prm, self.ur2_sum, self.u02_sum,
+                                                    *self._hiding_memory)
+            self._check_buffers(code, fault)
+            if code == buffers.OK:
+                break
+            self._grid(float(self.pos[:, 2].max()))  # a grain rose above the grid: regrow
         self.hiding_samples += 1
 
     def hiding_ratio(self):

@@ -352,6 +352,15 @@ TOOL_SCHEMAS: dict[str, tuple[Key, ...]] = {
             "analyze: critical Shields stress of the Fernandez-Luque & van Beek curve.", gt=0),
         Key("analyze.bin_width", "float", 0.5, "-", "analyze: width of the D/D50 bins.", gt=0),
     ),
+    "export": (
+        Key("export.input", "path", None, "-",
+            "export: bed or run file to export (required in an export case file)."),
+        Key("export.format", "choice", "pvd", "-",
+            "export: `pvd` (ParaView time series of `.vtu` point files) or `xyz` (extended "
+            "XYZ, for OVITO).", choices=("pvd", "xyz")),
+        Key("export.frames", "str", ":", "-",
+            "export: frames as `START:STOP:STEP` (slice rules, quoted in YAML) or one frame."),
+    ),
 }
 
 _BY_PATH: dict[str, Key] = {k.path: k for k in SCHEMA}

@@ -352,5 +352,35 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets,
             click.echo(f"note: {note}", err=True)
 
 
+@main.command("export")
+@click.argument("input_file", metavar="IN.nc|CASE.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, metavar="OUTDIR",
+              help="Folder for the files (created if missing).")
+@click.option("--format", "fmt", type=click.Choice(["pvd", "xyz"]), default=None,
+              help="pvd (ParaView time series, the default) or xyz (extended XYZ, for OVITO).")
+@click.option("--frames", default=None, metavar="START:STOP:STEP",
+              help="Frames to write (slice rules, or one frame; default: all).")
+@_set_option
+@_partial_option
+@_quiet_option
+def export_cmd(input_file, output, fmt, frames, sets, allow_partial, quiet):
+    """Frames of a bed or run file as files for ParaView (pvd) or OVITO (xyz)."""
+    try:
+        quoted = None if frames is None else "'" + frames.replace("'", "''") + "'"
+        opts = _tool_options("export", [input_file], "input",
+                             _option_sets("export", format=fmt, frames=quoted), sets)
+        out = _output_folder(output)
+        from bedsim.commands.export import export
+
+        summary = export(opts.input, out, opts.format, opts.frames, allow_partial=allow_partial,
+                         warn=_note)
+    except InputError as err:
+        _fail(err)
+    if not quiet:
+        files = summary["files"]
+        click.echo(f"{out}: {summary['frames']} frames in {len(files)} files "
+                   f"({files[-1].name})", err=True)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

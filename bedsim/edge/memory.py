@@ -35,16 +35,27 @@ def available_memory() -> int | None:
         return None
 
 
+def contacts_per_grain(case) -> int:
+    """The engine's contact capacity for the case's size range
+    (:func:`bedsim.core.contacts.contact_capacity`): a resting grain's
+    cached contacts take 8 bytes a slot."""
+    from bedsim.core.contacts import GAP_TOLERANCES, OVERLAP_TOLERANCES, capacity_bound
+
+    g = case.grains
+    lo, hi = (g.diameter, g.diameter) if g.distribution == "uniform" else (g.min, g.max)
+    tol = case.collisions.tolerance
+    bound = capacity_bound(hi / 2.0, lo / 2.0, GAP_TOLERANCES * tol, OVERLAP_TOLERANCES * tol)
+    return int(case.bed.count) + 1 if bound < 0 else min(bound, int(case.bed.count)) + 1
+
+
 def estimate(case, build: bool) -> dict[str, float]:
     """Bytes the case needs, by the key that sets them: ``bed.count`` (the
     grains, when a bed is built: ``build``) and ``time.duration`` (the
     forcing samples, 8 bytes per step)."""
-    from bedsim.core.contacts import MAX_CONTACTS
-
-    per_grain = (BYTES_PER_GRAIN + 16 * case.wake.slices + 8 * MAX_CONTACTS
-                 + BYTES_PER_FRAME_GRAIN * case.output.flush_frames)
     need = {"time.duration": 8.0 * case.time.duration / case.time.dt}
     if build:
+        per_grain = (BYTES_PER_GRAIN + 16 * case.wake.slices + 8 * contacts_per_grain(case)
+                     + BYTES_PER_FRAME_GRAIN * case.output.flush_frames)
         need["bed.count"] = float(case.bed.count) * per_grain
     return need
 

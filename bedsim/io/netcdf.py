@@ -145,7 +145,7 @@ def _define(ds, diameter, fixed, attrs):
     s.long_name = "particle state"
     s.flag_values = np.arange(1, 6, dtype=np.int8)
     s.flag_meanings = STATE_MEANINGS
-    c = ds.createVariable("n_contacts", "i1", ("time", "particle"))
+    c = ds.createVariable("n_contacts", "i2", ("time", "particle"))
     c.long_name = "number of touching neighbours, the floor counted as one"
     c.units = "1"
     _grain_vars(ds, diameter, fixed)

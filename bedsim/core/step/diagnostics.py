@@ -14,9 +14,9 @@ from bedsim.core.geometry import min_image, moved
 from bedsim.core.jit import jit
 from bedsim.core.neighbours import fill, gather
 from bedsim.core.state import RESTING
-from bedsim.core.step.buffers import make_scratch
-from bedsim.core.step.forces import local_velocity, wake_factors
-from bedsim.core.wake import drag_force, fully_buried, wake_candidates
+from bedsim.core.step.buffers import BUFFER_OVERFLOW, GRID_OVERFLOW, OK, scratch_for
+from bedsim.core.step.forces import local_velocity, wake_factors, wake_list
+from bedsim.core.wake import drag_force, fully_buried
 
 (STAT_STEPS, STAT_STARTS, STAT_STOPS, STAT_REBOUNDS, STAT_DAMPED, STAT_BINARY,
  STAT_REFUSED, STAT_LOSSES, STAT_AMBIGUOUS, STAT_EVENT_CAP, STAT_REST_EVALS,
@@ -83,14 +83,17 @@ def sample_hiding(t, g, grid, flow, prm, ur2_sum, u02_sum, old, was_static, buri
     ``was_static`` (N,) bool flags (caller-owned, updated here; all
     ``buried`` False for a first sample). A grain stays wholly buried while
     neither it nor any grain that can lie above it moved, started or
-    stopped, so only those are tested afresh."""
+    stopped, so only those are tested afresh. Returns ``(code, fault)`` as
+    :func:`bedsim.core.step.loop.run_steps` does: ``GRID_OVERFLOW`` before
+    anything is added (regrow the grid and sample again), ``BUFFER_OVERFLOW``
+    part-way (an error)."""
     pos, radius = g.pos, g.radius
     n = pos.shape[0]
-    scr = make_scratch(flow.zeta.shape[0])
+    scr = scratch_for(g, flow.zeta.shape[0], prm.tol)
     cand, wc = scr.cand, scr.wc
     force = np.empty(3)
     if fill(pos, n, grid.head, grid.nxt, grid.dims, grid.sizes) >= 0:
-        return
+        return GRID_OVERFLOW, scr.fault
     dirty = np.zeros(n, dtype=np.bool_)
     # (no grain was wholly buried, e.g. at a first sample: nothing to keep)
     if buried.any() and not _unburied_around(g, old, was_static, grid, prm, cand, dirty):
@@ -108,7 +111,9 @@ def sample_hiding(t, g, grid, flow, prm, ur2_sum, u02_sum, old, was_static, buri
             continue  # every slice sees U_xr = 0: U_r^2 = 0
         nwc = 0
         if prm.wake_on:
-            nwc = max(0, wake_candidates(i, pos[i], radius[i], 0.0, g, grid, prm, cand, wc))
+            nwc = wake_list(i, pos[i], radius[i], 0.0, g, grid, prm, scr)
+            if scr.fault[0] != 0:
+                return BUFFER_OVERFLOW, scr.fault
         wake_factors(pos[i], radius[i], wc, nwc, g, flow, prm, scr.fac, scr.mk, scr.rt)
         ur2 = drag_force(u, g.vel[i], radius[i], scr.fac, scr.mk, g.vel, flow.area, prm, force)
         ur2_sum[i] += ur2
@@ -116,3 +121,4 @@ def sample_hiding(t, g, grid, flow, prm, ur2_sum, u02_sum, old, was_static, buri
         for q in range(3):
             old[i, q] = pos[i, q]
         was_static[i] = g.state[i] >= RESTING or g.fixed[i]
+    return OK, scr.fault

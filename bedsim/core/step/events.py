@@ -14,6 +14,7 @@ from bedsim.core.geometry import min_image, surface_gap
 from bedsim.core.jit import jit
 from bedsim.core.neighbours import gather
 from bedsim.core.state import FLOOR, NONE
+from bedsim.core.step.buffers import OVERFLOW_CANDIDATES, report_overflow
 from bedsim.core.step.integrate import hermite, path_point, settle_on_supports
 from bedsim.core.step.momentum import clear, copy_into
 from bedsim.core.step.supports import holds_value
@@ -151,7 +152,8 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs):
                grid.dims, grid.sizes, cand)
     best_s = np.inf
     best_j = NONE
-    if m < 0:
+    if m < 0:  # cannot happen (scr.cand holds every grain); never "no collision"
+        report_overflow(ctx.scr, OVERFLOW_CANDIDATES, ctx.i)
         return best_s, best_j
     touching = np.empty(TOUCHING_SLOTS, dtype=np.int64)
     touch_uu = np.empty(TOUCHING_SLOTS)

@@ -13,13 +13,28 @@ from __future__ import annotations
 from bedsim.core.forcing import sample_at
 from bedsim.core.jit import jit
 from bedsim.core.motion import constrained_accel, support_normal, tangential_mass
-from bedsim.core.wake import drag_force, slice_wake
+from bedsim.core.step.buffers import OVERFLOW_WAKE, report_overflow
+from bedsim.core.wake import drag_force, slice_wake, wake_candidates
 
 
 @jit
 def local_velocity(x, t, useries, prm):
     """Forcing velocity u(x, t) [m/s] (frozen turbulence, docs/engine.md "Forcing")."""
     return sample_at(useries, prm.f_t0, prm.f_dt, prm.lag, prm.u_bar, x[0], t)
+
+
+@jit
+def wake_list(i, x, r, margin, g, grid, prm, scr):
+    """Wake candidates of grain ``i`` (radius ``r`` [m]) at ``x`` into
+    ``scr.wc`` (:func:`bedsim.core.wake.wake_candidates`, ``margin`` [m]);
+    returns their number. An overflow is reported in ``scr.fault`` (and 0
+    returned, for the step loop to stop at the end of this grain), never
+    taken as "unshaded"."""
+    nwc = wake_candidates(i, x, r, margin, g, grid, prm, scr.cand, scr.wc)
+    if nwc < 0:
+        report_overflow(scr, OVERFLOW_WAKE, i)
+        return 0
+    return nwc
 
 
 @jit

@@ -15,12 +15,12 @@ import math
 
 import numpy as np
 
-from bedsim.core.contacts import MAX_CONTACTS
 from bedsim.core.geometry import surface_gap
 from bedsim.core.jit import cycles, jit
 from bedsim.core.motion import support_normal
 from bedsim.core.records import Motion
 from bedsim.core.state import FLOOR, NONE, RESTING
+from bedsim.core.step.buffers import OVERFLOW_CONTACTS, report_overflow
 from bedsim.core.step.diagnostics import (
     PHASE_COLLIDE,
     PHASE_IMPACT,
@@ -36,14 +36,13 @@ from bedsim.core.step.diagnostics import (
     STAT_MOVING_STEPS,
 )
 from bedsim.core.step.events import deepens_overlap, earliest_collision, exact_contact, locate_loss
-from bedsim.core.step.forces import grain_force
+from bedsim.core.step.forces import grain_force, wake_list
 from bedsim.core.step.impacts import JAMMED, MAX_PARTNERS, REBOUND, REFUSED, RESTS, impact
 from bedsim.core.step.integrate import onto_supports, rk4, settle_on_supports
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE, invalidate_around, invalidate_wake
 from bedsim.core.step.momentum import SRC_FALLBACK, SRC_REST, add_into, book, clear
 from bedsim.core.step.rest import come_to_rest, try_rest
 from bedsim.core.step.supports import holds_value, resting_contacts, select_supports
-from bedsim.core.wake import wake_candidates
 
 MAX_EVENTS = 12
 """Events (contact changes, collisions) one grain may have in one step; a
@@ -99,14 +98,10 @@ def refresh_wake_list(i, x0, margin, nwc, wc_x, wc_margin, w):
     moved = math.sqrt((x0[0] - wc_x[0]) ** 2 + (x0[1] - wc_x[1]) ** 2
                       + (x0[2] - wc_x[2]) ** 2) if wc_margin >= 0.0 else 0.0
     if wc_margin < 0.0 or moved + margin > wc_margin:
-        nwc = wake_candidates(i, x0, w.grains.radius[i], margin, w.grains, w.grid, prm,
-                              w.scr.cand, w.scr.wc)
+        nwc = wake_list(i, x0, w.grains.radius[i], margin, w.grains, w.grid, prm, w.scr)
         wc_margin = margin
         for q in range(3):
             wc_x[q] = x0[q]
-        if nwc < 0:
-            nwc = 0
-            wc_margin = -1.0
     return nwc, wc_margin
 
 
@@ -130,9 +125,12 @@ def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, force, best
         j = partners[p]
         # a grain just hit is touching even if the located contact
         # left a gap a little over the tolerance (slow approach)
-        if (not holds_value(scr.idx, kt, j) and kt < MAX_CONTACTS
+        if (not holds_value(scr.idx, kt, j)
                 and surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
                 < TOUCH_TOL_SCALE * prm.tol):
+            if kt >= scr.idx.shape[0]:
+                report_overflow(scr, OVERFLOW_CONTACTS, i)
+                break
             support_normal(x0, r, j, g.pos, g.radius, prm.length, prm.width, scr.nrm, kt)
             scr.idx[kt] = j
             scr.dinv[kt] = 1.0 / (r + g.radius[j])
@@ -261,7 +259,7 @@ def advance(i, t, w):
     x_start = x0[0]
     vstart = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
     x1, v1, xs, vs = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    lam = np.empty(MAX_CONTACTS)
+    lam = np.empty(scr.idx.shape[0])
     sups = np.empty(2, dtype=np.int64)
     force = np.empty(3)
     best = np.empty(2, dtype=np.int64)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import numpy as np
 
 from bedsim.core.collisions import binary_impact, impact_on_rest, reduced, stokes_number
-from bedsim.core.contacts import MAX_CONTACTS
 from bedsim.core.geometry import surface_gap
 from bedsim.core.jit import jit
 from bedsim.core.motion import remove_normal_velocity, support_normal
@@ -98,7 +97,7 @@ def _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w):
     kt = resting_contacts(i, x0, r, g, w.grid, prm, w.slack, scr, True)
     if k == 2 and kt >= 3:
         force = np.empty(3)
-        lam = np.empty(MAX_CONTACTS)
+        lam = np.empty(scr.idx.shape[0])
         grain_force(i, x0, np.zeros(3), tt, nwc, g, w.flow, prm, scr, force)
         if load_is_balanced(force, scr.nrm, kt, lam):
             if deepens_overlap(i, x0, g.pos[i], g, w.grid, prm, w.slack, scr.cand):

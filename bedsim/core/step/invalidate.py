@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from bedsim.core.contacts import GAP_TOLERANCES
 from bedsim.core.geometry import min_image, surface_gap
 from bedsim.core.jit import jit
 from bedsim.core.neighbours import gather, gather_box
@@ -19,7 +20,7 @@ from bedsim.core.state import RESTING, STALE, WAKE
 from bedsim.core.step.supports import holds_value
 from bedsim.core.wake import buried_code, is_buried, lies_above, section_ratio
 
-TOUCH_TOL_SCALE = 10.0
+TOUCH_TOL_SCALE = GAP_TOLERANCES
 """A grain within this many ``collisions.tolerance`` of a resting grain may
 be among its contacts (a located impact can leave a gap just over one
 tolerance, on a slow approach)."""

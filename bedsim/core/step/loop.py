@@ -21,17 +21,12 @@ from bedsim.core.jit import cycles, jit
 from bedsim.core.neighbours import fill
 from bedsim.core.records import World
 from bedsim.core.state import FREE, LOCKED, NONE, RESTING, STALE
-from bedsim.core.step.buffers import make_scratch
+from bedsim.core.step.buffers import BUFFER_OVERFLOW, GRID_OVERFLOW, OK, scratch_for
 from bedsim.core.step.diagnostics import PHASE_GRID, PHASE_MOVING, PHASE_REST, STAT_STEPS
-from bedsim.core.step.forces import grain_force, local_velocity
+from bedsim.core.step.forces import grain_force, local_velocity, wake_list
 from bedsim.core.step.grain import advance
 from bedsim.core.step.rest import begin_motion, evaluate_rest, rest_step
 from bedsim.core.step.supports import resting_contacts, select_supports, set_supports
-from bedsim.core.wake import wake_candidates
-
-OK, GRID_OVERFLOW = 0, 1
-"""Return codes of the loop: done, or a grain rose above the cell grid
-(the driver regrows it and goes on)."""
 
 
 @jit
@@ -67,31 +62,35 @@ def step_grain(i, t, w):
 @jit
 def run_steps(nsteps, step0, g, ver, grid, flow, prm, led):
     """Advance ``nsteps`` steps from step number ``step0`` (t = step0 dt).
-    Returns ``(steps_done, code)``; code ``GRID_OVERFLOW`` asks the driver
-    for a taller cell grid before going on."""
-    scr = make_scratch(flow.zeta.shape[0])
+    Returns ``(steps_done, code, fault)``; code ``GRID_OVERFLOW`` asks the
+    driver for a taller cell grid before going on; ``BUFFER_OVERFLOW`` ends
+    the step where it was, with ``fault`` (2,) the buffer and grain."""
+    scr = scratch_for(g, flow.zeta.shape[0], prm.tol)
     n = g.pos.shape[0]
     for s in range(nsteps):
         t = (step0 + s) * prm.dt
         c0 = cycles()
         if fill(g.pos, n, grid.head, grid.nxt, grid.dims, grid.sizes) >= 0:
-            return s, GRID_OVERFLOW
+            return s, GRID_OVERFLOW, scr.fault
         w = World(g, ver, grid, flow, prm, scr, led, step_slack(g, prm), step0 + s)
         led.stats[PHASE_GRID] += cycles() - c0
         for i in range(n):
             if g.fixed[i]:
                 continue
             step_grain(i, t, w)
+            if scr.fault[0] != 0:
+                return s, BUFFER_OVERFLOW, scr.fault
         led.stats[STAT_STEPS] += 1
-    return nsteps, OK
+    return nsteps, OK, scr.fault
 
 
 @jit
 def classify_initial(t, g, ver, grid, flow, prm, led, step):
     """States at t = 0 without moving anything: grains with a velocity are
     moving (on the supports they touch), the rest are tested as resting
-    grains (and start moving if their contacts cannot hold them)."""
-    scr = make_scratch(flow.zeta.shape[0])
+    grains (and start moving if their contacts cannot hold them). Returns
+    ``(code, fault)`` as :func:`run_steps` does."""
+    scr = scratch_for(g, flow.zeta.shape[0], prm.tol)
     stats = led.stats
     n = g.pos.shape[0]
     vel = g.vel
@@ -102,28 +101,34 @@ def classify_initial(t, g, ver, grid, flow, prm, led, step):
         g.state[i] = FREE if (moving and not g.fixed[i]) else RESTING
         ver.valid[i] = STALE
     if fill(g.pos, n, grid.head, grid.nxt, grid.dims, grid.sizes) >= 0:
-        return GRID_OVERFLOW
+        return GRID_OVERFLOW, scr.fault
     slack = prm.tol
     force = np.empty(3)
     best = np.empty(2, dtype=np.int64)
     for i in range(n):
         if g.fixed[i]:
             kt = resting_contacts(i, g.pos[i], g.radius[i], g, grid, prm, slack, scr)
-            g.state[i] = LOCKED if is_locked(scr.nrm, max(kt, 0)) else RESTING
+            if kt < 0:
+                return BUFFER_OVERFLOW, scr.fault
+            g.state[i] = LOCKED if is_locked(scr.nrm, kt) else RESTING
             continue
         if g.state[i] >= RESTING:
             holds, kt = evaluate_rest(i, t, g, ver, grid, flow, prm, slack, scr, stats, step)
             if not holds and kt >= 0:
                 u = local_velocity(g.pos[i], t, flow.useries, prm)
                 begin_motion(i, u, kt, g, ver, grid, flow, prm, slack, scr, stats)
+            if scr.fault[0] != 0:
+                return BUFFER_OVERFLOW, scr.fault
             continue
         kt = resting_contacts(i, g.pos[i], g.radius[i], g, grid, prm, slack, scr)
-        kt = max(kt, 0)
+        if kt < 0:
+            return BUFFER_OVERFLOW, scr.fault
         nwc = 0
         if prm.drag_on and prm.wake_on:
-            nwc = max(0, wake_candidates(i, g.pos[i], g.radius[i], slack, g, grid, prm, scr.cand,
-                                         scr.wc))
+            nwc = wake_list(i, g.pos[i], g.radius[i], slack, g, grid, prm, scr)
+            if scr.fault[0] != 0:
+                return BUFFER_OVERFLOW, scr.fault
         grain_force(i, g.pos[i], vel[i], t, nwc, g, flow, prm, scr, force)
         nsel, _amb = select_supports(i, force, vel[i], kt, g.vol, prm, scr, best)
         set_supports(i, g, scr.idx, best, nsel)
-    return OK
+    return OK, scr.fault

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from bedsim.core.contacts import CONE_TOL, MAX_CONTACTS, is_locked, nnls
+from bedsim.core.contacts import CONE_TOL, is_locked, nnls
 from bedsim.core.geometry import separation
 from bedsim.core.jit import jit
 from bedsim.core.state import CACHED, FLOOR, LOCKED, NONE, RESTING, STALE, UNCACHED, WAKE
@@ -25,10 +25,10 @@ from bedsim.core.step.diagnostics import (
     STAT_STOPS,
     STAT_THRESHOLDS,
 )
-from bedsim.core.step.forces import drag_and_weight, grain_force, local_velocity
+from bedsim.core.step.forces import drag_and_weight, grain_force, local_velocity, wake_list
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE, neighbours_changed
 from bedsim.core.step.supports import resting_contacts, select_supports, set_supports
-from bedsim.core.wake import slice_wake, wake_candidates
+from bedsim.core.wake import slice_wake
 
 
 @jit
@@ -120,12 +120,12 @@ def recall_contacts(i, x, r, g, prm, looked, scr):
 def _shading(i, x, r, g, ver, grid, flow, prm, slack, scr):
     """Slice factors of resting grain ``i`` into ``scr`` and its cached
     makers and ratios into ``ver``. Returns 1 if a wake maker moves, 0 if
-    none does, -1 on a candidate overflow."""
+    none does, -1 on a candidate overflow (reported in ``scr.fault``)."""
     ns = flow.zeta.shape[0]
     moving_maker = 0
     if prm.drag_on and prm.wake_on:
-        nwc = wake_candidates(i, x, r, slack, g, grid, prm, scr.cand, scr.wc)
-        if nwc < 0:
+        nwc = wake_list(i, x, r, slack, g, grid, prm, scr)
+        if scr.fault[0] != 0:
             return -1
         slice_wake(x, r, scr.wc, nwc, g.pos, g.radius, flow.zeta, prm, scr.fac, scr.mk, scr.rt)
         for s in range(ns):
@@ -174,7 +174,7 @@ def evaluate_rest(i, t, g, ver, grid, flow, prm, slack, scr, stats, step):
         j = scr.idx[p]
         if j != FLOOR and g.state[j] < RESTING and not g.fixed[j]:
             carried = True
-    lam = np.empty(MAX_CONTACTS)
+    lam = np.empty(scr.idx.shape[0])
     if not recalled and is_locked(scr.nrm, k):  # (a recalled grain kept its state 4)
         g.state[i] = LOCKED
         valid[i] = UNCACHED if carried else CACHED
@@ -247,9 +247,9 @@ def try_rest(i, t, g, ver, grid, flow, prm, slack, scr, stats):
         return False
     nwc = 0
     if prm.drag_on and prm.wake_on:
-        nwc = max(0, wake_candidates(i, g.pos[i], r, slack, g, grid, prm, scr.cand, scr.wc))
+        nwc = wake_list(i, g.pos[i], r, slack, g, grid, prm, scr)
     force = np.empty(3)
-    lam = np.empty(MAX_CONTACTS)
+    lam = np.empty(scr.idx.shape[0])
     grain_force(i, g.pos[i], np.zeros(3), t, nwc, g, flow, prm, scr, force)
     if not load_is_balanced(force, scr.nrm, kt, lam):
         return False

@@ -16,6 +16,7 @@ from bedsim.core.jit import jit
 from bedsim.core.motion import constrained_accel, tangential_mass
 from bedsim.core.records import ContactFilter
 from bedsim.core.state import FREE, NONE
+from bedsim.core.step.buffers import OVERFLOW_CONTACTS, report_overflow
 from bedsim.core.step.forces import normal_mass
 
 
@@ -37,12 +38,15 @@ def resting_contacts(i, x, r, g, grid, prm, slack, scr, slow_ok=False, tol_scale
     Gap below ``tol_scale`` times ``collisions.tolerance``. Written to
     ``scr.idx``, ``scr.nrm`` (normals toward the grain) and ``scr.dinv``
     (``1 / (r + r_j)``, 0 for the floor); returns their number, or -1 on
-    overflow."""
+    an overflow, which is reported in ``scr.fault``."""
     tol = prm.tol * tol_scale
     slow2 = prm.rest_speed * prm.rest_speed if slow_ok else -1.0
     flt = ContactFilter(g.pos.shape[0], g.state, g.fixed, g.vel, slow2)
-    return contacts_near(i, x, r, r + prm.r_max + tol + slack, tol, g.pos, g.radius, grid, flt,
-                         (scr.cand, scr.idx, scr.nrm, scr.dinv))
+    k = contacts_near(i, x, r, r + prm.r_max + tol + slack, tol, g.pos, g.radius, grid, flt,
+                      (scr.cand, scr.idx, scr.nrm, scr.dinv))
+    if k < 0:
+        report_overflow(scr, OVERFLOW_CONTACTS, i)
+    return k
 
 
 @jit
