@@ -37,8 +37,10 @@ demo: env
 	$(BEDSIM) run configs/demo.yaml --bed $(OUT)/demo_bed.nc -o $(OUT)/demo_run.nc
 	$(BEDSIM) tilt-test $(OUT)/demo_bed.nc -o $(OUT)/demo_tilt.nc
 	$(BEDSIM) analyze $(OUT)/demo_run.nc --tilt-before $(OUT)/demo_tilt.nc -o $(OUT)/demo_analysis
+	$(BEDSIM) render $(OUT)/demo_run.nc --frames -1 -o $(OUT)/demo_render
 	@echo "demo outputs: $(abspath $(OUT))/demo_bed.nc (the bed), $(abspath $(OUT))/demo_run.nc (0.2 s run),"
-	@echo "  $(abspath $(OUT))/demo_tilt.nc (pocket angles of the bed), $(abspath $(OUT))/demo_analysis/ (table and figures)"
+	@echo "  $(abspath $(OUT))/demo_tilt.nc (pocket angles of the bed), $(abspath $(OUT))/demo_analysis/ (table and figures),"
+	@echo "  $(abspath $(OUT))/demo_render/ (a picture of the last frame)"
 
 test: env
 	$(PY) -m pytest -q

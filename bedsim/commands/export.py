@@ -4,50 +4,24 @@ OVITO (``xyz``). Reads output files only, like analyze (docs/export.md)."""
 
 from __future__ import annotations
 
-import hashlib
-import os
-import shutil
 from pathlib import Path
 
 import numpy as np
 
 from bedsim.edge.errors import InputError
-from bedsim.io.export import pvd_text, vtu_text, xyz_frame
-from bedsim.io.netcdf import check_complete, command_line, open_netcdf
+from bedsim.io.export import (
+    FRAME_DIGITS,
+    frame_selection,
+    made_by,
+    output_stem,
+    pvd_text,
+    staged,
+    vtu_text,
+    xyz_frame,
+)
+from bedsim.io.netcdf import check_complete, open_netcdf
 
 FORMATS = ("pvd", "xyz")
-
-
-def frame_selection(spec: str, nt: int, source: str) -> list[int]:
-    """Frame indices of ``START:STOP:STEP`` (Python slice rules, each part
-    optional; one integer is one frame) among ``nt`` frames."""
-    parts = str(spec).split(":")
-    try:
-        if len(parts) == 1:
-            k = int(parts[0])
-            if not -nt <= k < nt:
-                raise InputError(source, "export.frames", f"frame {k} is not in [0, {nt - 1}]")
-            return [k % nt]
-        if len(parts) > 3:
-            raise ValueError
-        start, stop, step = (int(p) if p.strip() else None for p in parts + [""] * (3 - len(parts)))
-    except ValueError:
-        raise InputError(source, "export.frames", f"must be START:STOP:STEP or one frame "
-                         f"(integers, each optional), got {spec!r}") from None
-    if step == 0:
-        raise InputError(source, "export.frames", "STEP must not be 0")
-    picked = list(range(nt))[slice(start, stop, step)]
-    if not picked:
-        raise InputError(source, "export.frames", f"selects no frame of the {nt}")
-    return picked
-
-
-def _digest(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()[:16]
 
 
 def _read(name, frames_spec, source, allow_partial, warn):
@@ -88,18 +62,13 @@ def export(input_path, out_dir: Path, fmt: str, frames: str = ":", *, source="co
     Returns ``{"files": [...], "frames": n}``."""
     name = str(input_path)
     picked, data, diameter, fixed, box, attrs = _read(name, frames, source, allow_partial, warn)
-    stem = Path(name).name.removesuffix(".part").removesuffix(".nc")
-    from bedsim import __version__
-
-    made = (f"bedsim {__version__} export of {Path(name).name} (sha256 {_digest(name)}), "
-            f"frames {frames}; command: {command_line()}")
+    stem = output_stem(name)
+    made = made_by(name, "export", f"frames {frames}")
     radius = diameter / 2.0
     top = float(np.max(data["pos"][:, :, 2] + radius)) if radius.size else 0.0
-    out_dir.mkdir(exist_ok=True)
-    tmp = out_dir / f".{stem}.{fmt}.{os.getpid()}.tmp"
-    tmp.mkdir()
-    try:
-        written = []
+    # an earlier pvd export's frames go, also those that this one does not write
+    stale = f"{stem}_{FRAME_DIGITS}.vtu" if fmt == "pvd" else None
+    with staged(out_dir, stem, fmt, stale) as (tmp, written):
         if fmt == "pvd":
             entries = []
             for k, frame in enumerate(picked):
@@ -126,11 +95,4 @@ def export(input_path, out_dir: Path, fmt: str, frames: str = ":", *, source="co
                                        float(data["time"][k]),
                                        {"frame": str(frame), "source": made}))
             written.append(f"{stem}.xyz")
-        if fmt == "pvd":  # an earlier export's frames that this one does not write
-            for old in out_dir.glob(f"{stem}_[0-9][0-9][0-9][0-9][0-9][0-9].vtu"):
-                old.unlink()
-        for fname in written:
-            os.replace(tmp / fname, out_dir / fname)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return {"files": [out_dir / f for f in written], "frames": len(picked)}

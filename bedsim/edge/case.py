@@ -361,6 +361,28 @@ TOOL_SCHEMAS: dict[str, tuple[Key, ...]] = {
         Key("export.frames", "str", ":", "-",
             "export: frames as `START:STOP:STEP` (slice rules, quoted in YAML) or one frame."),
     ),
+    "render": (
+        Key("render.input", "path", None, "-",
+            "render: bed or run file to draw (required in a render case file)."),
+        Key("render.frames", "str", ":", "-",
+            "render: frames as `START:STOP:STEP` (slice rules, quoted in YAML) or one frame."),
+        Key("render.times", "str", None, "s",
+            "render: times `T1,T2,...` instead of `render.frames` (the nearest frames)."),
+        Key("render.event", "bool", False, "-",
+            "render: the frames within `render.window` of the largest flux bin's middle."),
+        Key("render.window", "float", 1.0, "s", "render: half-width of `render.event`'s window.",
+            gt=0),
+        Key("render.color", "choice", "state", "-",
+            "render: grain colours by `state`, `diameter`, `speed` or `hiding`.",
+            choices=("state", "diameter", "speed", "hiding")),
+        Key("render.view", "choice", "oblique", "-",
+            "render: `oblique` (from upstream and above), `plan` (from above) or `side` "
+            "(across the flow).", choices=("oblique", "plan", "side")),
+        Key("render.size", "str", "1280x720", "px", "render: picture size `WIDTHxHEIGHT`."),
+        Key("render.movie", "bool", False, "-", "render: also an MP4 of the frames."),
+        Key("render.gif", "bool", False, "-", "render: also an animated GIF of the frames."),
+        Key("render.fps", "float", 25.0, "1/s", "render: movie frames per second.", gt=0),
+    ),
 }
 
 _BY_PATH: dict[str, Key] = {k.path: k for k in SCHEMA}

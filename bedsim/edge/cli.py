@@ -366,9 +366,8 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets,
 def export_cmd(input_file, output, fmt, frames, sets, allow_partial, quiet):
     """Frames of a bed or run file as files for ParaView (pvd) or OVITO (xyz)."""
     try:
-        quoted = None if frames is None else "'" + frames.replace("'", "''") + "'"
         opts = _tool_options("export", [input_file], "input",
-                             _option_sets("export", format=fmt, frames=quoted), sets)
+                             _option_sets("export", format=fmt, frames=_yaml_text(frames)), sets)
         out = _output_folder(output)
         from bedsim.commands.export import export
 
@@ -380,6 +379,61 @@ def export_cmd(input_file, output, fmt, frames, sets, allow_partial, quiet):
         files = summary["files"]
         click.echo(f"{out}: {summary['frames']} frames in {len(files)} files "
                    f"({files[-1].name})", err=True)
+
+
+@main.command("render")
+@click.argument("input_file", metavar="IN.nc|CASE.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, metavar="OUTDIR",
+              help="Folder for the pictures (created if missing).")
+@click.option("--frames", default=None, metavar="START:STOP:STEP",
+              help="Frames to draw (slice rules, or one frame; default: all).")
+@click.option("--times", default=None, metavar="T1,T2,...", help="Times [s] to draw instead.")
+@click.option("--event", is_flag=True,
+              help="The frames around the largest flux peak (--window either side).")
+@click.option("--window", type=float, default=None, help="Half-width of --event [s] (1).")
+@click.option("--color", type=click.Choice(["state", "diameter", "speed", "hiding"]),
+              default=None, help="Colour grains by (state).")
+@click.option("--view", type=click.Choice(["oblique", "plan", "side"]), default=None,
+              help="Point of view (oblique).")
+@click.option("--size", default=None, metavar="WxH", help="Picture size in pixels (1280x720).")
+@click.option("--movie", is_flag=True, help="Also an MP4 of the frames.")
+@click.option("--gif", is_flag=True, help="Also an animated GIF.")
+@click.option("--fps", type=float, default=None, help="Movie frames per second (25).")
+@_set_option
+@_partial_option
+@_quiet_option
+def render_cmd(input_file, output, frames, times, event, window, color, view, size, movie, gif,
+               fps, sets, allow_partial, quiet):
+    """Pictures (and a movie) of the frames of a bed or run file."""
+    try:
+        # a flag not given leaves the case file's value (flags only switch on)
+        given = dict(frames=_yaml_text(frames), times=_yaml_text(times), event=event or None,
+                     window=window, color=color, view=view, size=_yaml_text(size),
+                     movie=movie or None, gif=gif or None, fps=fps)
+        opts = _tool_options("render", [input_file], "input",
+                             _option_sets("render", **{k: _yaml_value(v) for k, v in
+                                                       given.items()}), sets)
+        out = _output_folder(output)
+        from bedsim.analysis.render import render
+
+        summary = render(opts.input, out, opts, allow_partial=allow_partial, warn=_note)
+    except InputError as err:
+        _fail(err)
+    _note(f"{summary['frames']} frames drawn by {summary['renderer']}")
+    if not quiet:
+        files = summary["files"]
+        click.echo(f"{out}: {len(files)} files ({files[-1].name})", err=True)
+
+
+def _yaml_text(value):
+    """A command-line string as a quoted YAML string (None stays None)."""
+    return None if value is None else "'" + str(value).replace("'", "''") + "'"
+
+
+def _yaml_value(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return value
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,9 +13,15 @@ whose ``Properties`` names the columns (``name:type:count``, types ``S``,
 
 from __future__ import annotations
 
+import os
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
+
+from bedsim.edge.errors import InputError
 
 _VTK_TYPES = {np.dtype(np.float64): "Float64", np.dtype(np.int8): "Int8",
               np.dtype(np.int16): "Int16", np.dtype(np.int32): "Int32",
@@ -116,3 +122,77 @@ def xyz_frame(pos: np.ndarray, columns: dict[str, np.ndarray], box: tuple[float,
             cells.extend(f"{v:.10g}" if b.dtype.kind == "f" else str(int(v)) for v in row)
         lines.append(" ".join(cells))
     return "\n".join(lines) + "\n"
+
+
+def frame_selection(spec: str, nt: int, source: str, key: str = "export.frames") -> list[int]:
+    """Frame indices of ``START:STOP:STEP`` (Python slice rules, each part
+    optional; one integer is one frame) among ``nt`` frames; errors name
+    ``source`` and ``key``."""
+    parts = str(spec).split(":")
+    try:
+        if len(parts) == 1:
+            k = int(parts[0])
+            if not -nt <= k < nt:
+                raise InputError(source, key, f"frame {k} is not in [0, {nt - 1}]")
+            return [k % nt]
+        if len(parts) > 3:
+            raise ValueError
+        start, stop, step = (int(p) if p.strip() else None for p in parts + [""] * (3 - len(parts)))
+    except ValueError:
+        raise InputError(source, key, f"must be START:STOP:STEP or one frame "
+                         f"(integers, each optional), got {spec!r}") from None
+    if step == 0:
+        raise InputError(source, key, "STEP must not be 0")
+    picked = list(range(nt))[slice(start, stop, step)]
+    if not picked:
+        raise InputError(source, key, f"selects no frame of the {nt}")
+    return picked
+
+
+FRAME_DIGITS = "[0-9]" * 6
+"""Glob of the six-digit frame index in the names of per-frame files."""
+
+
+def made_by(name, what: str, detail: str) -> str:
+    """How a file made from output file ``name`` was made: the bedsim
+    version, ``what`` (the command), the input's name and SHA-256 (first 16
+    hex digits), ``detail`` and the command line."""
+    import hashlib
+
+    from bedsim import __version__
+    from bedsim.io.netcdf import command_line
+
+    h = hashlib.sha256()
+    with open(name, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return (f"bedsim {__version__} {what} of {Path(str(name)).name} (sha256 "
+            f"{h.hexdigest()[:16]}), {detail}; command: {command_line()}")
+
+
+def output_stem(name) -> str:
+    """The stem of the files made from output file ``name``: its name
+    without ``.nc`` (and a partial file's ``.part``)."""
+    return Path(str(name)).name.removesuffix(".part").removesuffix(".nc")
+
+
+@contextmanager
+def staged(out_dir: Path, stem: str, tag: str, stale: str | None = None):
+    """A temporary folder inside ``out_dir`` for the files of one command,
+    and the list of their names to fill in: ``with staged(...) as (tmp,
+    written)``. On success the files matching the glob ``stale`` (an earlier
+    run's) are removed and the written ones moved into ``out_dir``,
+    replacing their namesakes; on an error ``out_dir`` is left as it was."""
+    out_dir.mkdir(exist_ok=True)
+    tmp = out_dir / f".{stem}.{tag}.{os.getpid()}.tmp"
+    tmp.mkdir()
+    written: list[str] = []
+    try:
+        yield tmp, written
+        if stale is not None:
+            for old in out_dir.glob(stale):
+                old.unlink()
+        for fname in written:
+            os.replace(tmp / fname, out_dir / fname)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
