@@ -21,7 +21,7 @@ OUT    ?= out
 PAPER   = $(OUT)/paper_mixed
 FIGS   ?= docs/figures/paper_mixed
 
-.PHONY: demo test test-fast lint bench bench-compile bench-dt env clean paper-figures
+.PHONY: demo test test-fast lint bench bench-compile bench-dt env clean paper-figures render-deps
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -41,6 +41,12 @@ demo: env
 	@echo "demo outputs: $(abspath $(OUT))/demo_bed.nc (the bed), $(abspath $(OUT))/demo_run.nc (0.2 s run),"
 	@echo "  $(abspath $(OUT))/demo_tilt.nc (pocket angles of the bed), $(abspath $(OUT))/demo_analysis/ (table and figures),"
 	@echo "  $(abspath $(OUT))/demo_render/ (a picture of the last frame)"
+
+# OVITO for `bedsim render` (optional): its Python package and, on Debian, the
+# software Vulkan driver it needs even for its Tachyon ray tracer (root)
+render-deps: env
+	apt-get install -y -q libvulkan1 mesa-vulkan-drivers
+	$(PY) -m pip install --quiet -e '.[render]'
 
 test: env
 	$(PY) -m pytest -q

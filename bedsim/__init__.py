@@ -9,6 +9,16 @@ for the equations and docs/api.md for this Python API.
 
 __version__ = "0.1.0"
 
-from bedsim.api import analyze, build_bed, load_case, run, tilt_test, write_bed  # noqa: E402
+from bedsim.api import (  # noqa: E402
+    analyze,
+    build_bed,
+    export,
+    load_case,
+    render,
+    run,
+    tilt_test,
+    write_bed,
+)
 
-__all__ = ["__version__", "analyze", "build_bed", "load_case", "run", "tilt_test", "write_bed"]
+__all__ = ["__version__", "analyze", "build_bed", "export", "load_case", "render", "run",
+           "tilt_test", "write_bed"]

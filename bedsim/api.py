@@ -64,3 +64,34 @@ def analyze(runs, output, tilt_before=None, tilt_after=None, tau_c=0.06, bin_wid
 
     return _analyze([str(r) for r in runs], Path(output), tilt_before=tilt_before,
                     tilt_after=tilt_after, tau_c=tau_c, bin_width=bin_width)
+
+
+def export(source, output, format="pvd", frames=":"):
+    """``bedsim export``: the frames ``frames`` (``START:STOP:STEP``) of a
+    bed or run file as a ParaView time series (``pvd``) or extended XYZ
+    (``xyz``) in the folder ``output``. Returns ``{"files": [...], "frames": n}``."""
+    from pathlib import Path
+
+    from bedsim.commands.export import export as _export
+    from bedsim.edge.case import tool_options
+
+    opts = tool_options("export", {"export": {"input": str(source), "format": format,
+                                              "frames": str(frames)}}, source="bedsim.api")
+    return _export(opts.input, Path(output), opts.format, opts.frames, source="bedsim.api")
+
+
+def render(source, output, **options):
+    """``bedsim render``: pictures (and with ``movie=True`` an MP4) of the
+    frames of a bed or run file in the folder ``output``. ``options`` are the
+    keys of the ``render`` section (``frames``, ``times``, ``event``,
+    ``window``, ``color``, ``view``, ``size``, ``movie``, ``gif``, ``fps``,
+    ``renderer``). Returns ``{"files": [...], "frames": n, "renderer": name}``."""
+    from pathlib import Path
+
+    from bedsim.analysis.render import render as _render
+    from bedsim.edge.case import tool_options
+
+    opts = tool_options("render", {"render": {"input": str(source), **options}},
+                        source="bedsim.api")
+    return _render(opts.input, Path(output), opts, source="bedsim.api")
+

@@ -43,24 +43,39 @@ def three(tmp_path_factory):
     return folder / "three.nc"
 
 
-def _centre_shade():
-    # the light at a sphere's centre, which faces the viewer
+def _renderers():
+    from bedsim.analysis import ovito_view
+
+    return ["spheres"] + (["ovito"] if ovito_view.usable()[0] else [])
+
+
+RENDERERS = _renderers()
+"""bedsim's sphere renderer always; OVITO where it can render (CI installs it)."""
+
+
+def _centre_shade(renderer):
+    # the light at a sphere's centre, which faces the viewer: bedsim's Lambert
+    # shading with ambient light, or Tachyon's headlight (measured 0.99)
+    if renderer == "ovito":
+        return 1.0
     return AMBIENT + (1 - AMBIENT) * max(0.0, LIGHT[2])
 
 
-def test_the_plan_view_puts_each_grain_at_its_pixels_in_its_legend_colour(three):
+@pytest.mark.parametrize("renderer", RENDERERS)
+def test_the_plan_view_puts_each_grain_at_its_pixels_in_its_legend_colour(three, renderer):
     from matplotlib.colors import to_rgb
 
     frames = read_frames(str(three), lambda t, ds: [0], "test")
-    image, to_pixel = draw_frame(frames, 0, Colouring("state", frames), "plan", (800, 600), 0.012)
+    image, to_pixel = draw_frame(frames, 0, Colouring("state", frames), "plan", (800, 600), 0.012,
+                                 renderer)
     assert image.shape == (600, 800, 3)
-    shade = _centre_shade()
+    shade = _centre_shade(renderer)
     scale = None
     for p, d, s in zip(POS, DIAMETER, STATE):
         col, row = to_pixel(p)
         got = image[int(round(row)), int(round(col))] / 255.0
         want = shade * np.array(to_rgb(STATE_COLOURS[int(s)][1]))
-        np.testing.assert_allclose(got, want, atol=0.03)  # 8-bit rounding and antialiased edges
+        np.testing.assert_allclose(got, want, atol=0.04)  # 8-bit rounding, Tachyon's shading
         # the disc has the grain's radius: the pixel just inside is the grain's
         # hue, the pixel just outside is background
         edge_col, _ = to_pixel(p + np.array([d / 2, 0, 0]))
@@ -75,32 +90,34 @@ def test_the_plan_view_puts_each_grain_at_its_pixels_in_its_legend_colour(three)
     assert scale > 0
 
 
-def test_a_grain_across_the_box_edge_is_drawn_on_both_sides(three, tmp_path):
+@pytest.mark.parametrize("renderer", RENDERERS)
+def test_a_grain_across_the_box_edge_is_drawn_on_both_sides(three, renderer):
     from bedsim.analysis.render import Frames
 
     f = read_frames(str(three), lambda t, ds: [0], "test")
     pos = f.pos.copy()
     pos[0, 0] = [0.0595, 0.02, 0.004]  # 0.5 mm from x = L, radius 4 mm
     f = Frames(**{**f.__dict__, "pos": pos})
-    image, to_pixel = draw_frame(f, 0, Colouring("state", f), "plan", (800, 600), 0.012)
+    image, to_pixel = draw_frame(f, 0, Colouring("state", f), "plan", (800, 600), 0.012, renderer)
     for x in (0.0585, 0.002):  # inside the box near x = L, and its image near x = 0
         col, row = to_pixel(np.array([x, 0.02, 0.004]))
         assert np.abs(image[int(round(row)), int(round(col))] / 255.0 - 1.0).max() > 0.1
 
 
-def test_colours_follow_the_colour_bar_for_diameter(three):
+@pytest.mark.parametrize("renderer", RENDERERS)
+def test_colours_follow_the_colour_bar_for_diameter(three, renderer):
     import matplotlib
 
     frames = read_frames(str(three), lambda t, ds: [0], "test")
     colouring = Colouring("diameter", frames)
-    image, to_pixel = draw_frame(frames, 0, colouring, "plan", (800, 600), 0.012)
+    image, to_pixel = draw_frame(frames, 0, colouring, "plan", (800, 600), 0.012, renderer)
     cmap = matplotlib.colormaps["viridis"]
     for p, d in zip(POS, DIAMETER):
         col, row = to_pixel(p)
         frac = (d * 1e3 - colouring.lo) / (colouring.hi - colouring.lo)
-        want = _centre_shade() * np.array(cmap(frac)[:3])
+        want = _centre_shade(renderer) * np.array(cmap(frac)[:3])
         np.testing.assert_allclose(image[int(round(row)), int(round(col))] / 255.0, want,
-                                   atol=0.03)
+                                   atol=0.04)
     assert colouring.lo == pytest.approx(8.0) and colouring.hi == pytest.approx(12.0)
 
 
@@ -113,7 +130,7 @@ def test_render_writes_the_frames_asked_at_the_size_asked(run_file, tmp_path):  
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert pngs == ["r_000000.png", "r_000002.png", "r_000004.png"]
     assert imread(tmp_path / pngs[0]).shape[:2] == (240, 320)
-    assert "renderer" in res.stderr
+    assert "frames drawn by" in res.stderr  # which renderer, in one line
     from PIL import Image
 
     with Image.open(tmp_path / pngs[1]) as im:  # how it was made
@@ -180,3 +197,18 @@ def test_a_file_without_frames_is_refused(run_file, tmp_path):  # noqa: F811
         d[:] = src["diameter"][:]
     res = bedsim("render", empty, "-o", tmp_path / "out")
     assert res.returncode == 2 and "no frames" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_the_renderer_falls_back_to_bedsims_own_and_says_why(monkeypatch):
+    from bedsim.analysis import ovito_view
+    from bedsim.analysis.render import SPHERES_NAME, choose_renderer
+    from bedsim.edge.errors import InputError
+
+    monkeypatch.setattr(ovito_view, "usable", lambda: (False, "OVITO is not installed"))
+    notes = []
+    assert choose_renderer("auto", "case.yaml", notes.append) == ("spheres", SPHERES_NAME)
+    assert notes and "OVITO is not installed" in notes[0]
+    with pytest.raises(InputError, match="render.renderer"):
+        choose_renderer("ovito", "case.yaml")
+    assert choose_renderer("spheres", "case.yaml")[0] == "spheres"
+

@@ -91,3 +91,6 @@ def test_api_example_runs(tmp_path):
         assert ds.sizes["particle"] == 60
         assert ds.sizes["time"] >= 2
     float(res.stdout.strip().splitlines()[-1])  # the example prints the mean height [m]
+    assert (tmp_path / "pictures" / "run_000002.png").is_file()  # the last of 3 frames
+    assert len(list((tmp_path / "vis").glob("run_*.vtu"))) == 3
+    assert (tmp_path / "vis" / "run.pvd").is_file()

@@ -159,7 +159,37 @@ _EDGES = [(0, 1), (0, 2), (0, 4), (1, 3), (1, 5), (2, 3), (2, 6), (3, 7), (4, 5)
           (5, 7), (6, 7)]
 
 
-def draw_frame(frames: Frames, k: int, colouring: Colouring, view: str, size, top: float):
+def grains_image(frames: Frames, k: int, cols, rot, extent, pixels, renderer: str):
+    """The grains of frame ``k`` with colours ``cols`` (N, 3), and their
+    periodic images, through the view rotation ``rot`` over the screen
+    rectangle ``extent`` [m] in ``pixels = (nu, nv)``: an (nv, nu, 3) float
+    image, drawn by ``renderer`` (``spheres``: cut at the box's sides;
+    ``ovito``: whole)."""
+    radius = frames.diameter / 2.0
+    L, W = frames.length, frames.width
+    centres, which = periodic_images(frames.pos[k], radius, L, W)
+    if renderer == "ovito":
+        from bedsim.analysis import ovito_view
+
+        return ovito_view.draw(centres, radius[which], cols[which], rot, extent, pixels,
+                               BACKGROUND)
+    canvas = Canvas(*extent, *pixels, BACKGROUND)
+    screen = centres @ rot.T
+    inv = rot.T  # world = inv @ (u, v, w)
+
+    def inside_box(u, v, w):
+        x = inv[0, 0] * u + inv[0, 1] * v + inv[0, 2] * w
+        y = inv[1, 0] * u + inv[1, 1] * v + inv[1, 2] * w
+        return (x >= 0) & (x < L) & (y >= 0) & (y < W)
+
+    for m in np.argsort(screen[:, 2]):  # far to near: fewer depth-buffer rewrites
+        j = which[m]
+        canvas.sphere(screen[m, 0], screen[m, 1], screen[m, 2], radius[j], cols[j], inside_box)
+    return canvas.rgb
+
+
+def draw_frame(frames: Frames, k: int, colouring: Colouring, view: str, size, top: float,
+               renderer: str = "spheres"):
     """The picture of frame ``k`` as an (H, W, 3) uint8 array, and the
     function that maps a world point [m] to its pixel (column, row) in it."""
     import matplotlib
@@ -169,7 +199,7 @@ def draw_frame(frames: Frames, k: int, colouring: Colouring, view: str, size, to
 
     width_px, height_px = size
     rot = view_rotation(view)
-    radius = frames.diameter / 2.0
+    L, W = frames.length, frames.width
     corners = _box_corners(frames.length, frames.width, top) @ rot.T
     (u0, v0), (u1, v1) = corners[:, :2].min(axis=0), corners[:, :2].max(axis=0)
     pad = 0.02 * max(u1 - u0, v1 - v0)
@@ -187,22 +217,9 @@ def draw_frame(frames: Frames, k: int, colouring: Colouring, view: str, size, to
     else:
         extra = span_v / nv * nu - span_u
         u0, u1 = u0 - extra / 2, u1 + extra / 2
-    canvas = Canvas(u0, u1, v0, v1, nu, nv, BACKGROUND)
-    cols = colouring.colours(frames, k)
-    centres, which = periodic_images(frames.pos[k], radius, frames.length, frames.width)
-    screen = centres @ rot.T
-    inv = rot.T  # world = inv @ (u, v, w)
-    L, W = frames.length, frames.width
-
-    def inside_box(u, v, w):
-        x = inv[0, 0] * u + inv[0, 1] * v + inv[0, 2] * w
-        y = inv[1, 0] * u + inv[1, 1] * v + inv[1, 2] * w
-        return (x >= 0) & (x < L) & (y >= 0) & (y < W)
-
-    for m in np.argsort(screen[:, 2]):  # far to near: fewer depth-buffer rewrites
-        j = which[m]
-        canvas.sphere(screen[m, 0], screen[m, 1], screen[m, 2], radius[j], cols[j], inside_box)
-    ax.imshow(canvas.rgb, extent=(u0, u1, v0, v1), origin="upper", interpolation="nearest")
+    image = grains_image(frames, k, colouring.colours(frames, k), rot, (u0, u1, v0, v1),
+                         (nu, nv), renderer)
+    ax.imshow(image, extent=(u0, u1, v0, v1), origin="upper", interpolation="nearest")
     for a, b in _EDGES:
         ax.plot(corners[[a, b], 0], corners[[a, b], 1], color="0.25", lw=0.8)
     ax.set_xlim(u0, u1)
@@ -283,6 +300,28 @@ def pick_frames(opts, source: str):
     return picked_by
 
 
+SPHERES_NAME = "bedsim's sphere renderer (numpy, legend by matplotlib)"
+
+
+def choose_renderer(wanted: str, source: str, warn=None) -> tuple[str, str]:
+    """``(renderer, its name)`` for ``render.renderer``: ``auto`` takes OVITO
+    where it can render (:func:`bedsim.analysis.ovito_view.usable`) and else
+    the sphere renderer, saying why through ``warn``; ``ovito`` where it
+    cannot is an error."""
+    if wanted == "spheres":
+        return "spheres", SPHERES_NAME
+    from bedsim.analysis import ovito_view
+
+    ok, why = ovito_view.usable()
+    if ok:
+        return "ovito", f"OVITO {ovito_view.version()} (Tachyon ray tracer)"
+    if wanted == "ovito":
+        raise InputError(source, "render.renderer", why)
+    if warn is not None:
+        warn(f"{why}; drawing with the sphere renderer")
+    return "spheres", SPHERES_NAME
+
+
 def render(input_path, out_dir: Path, opts, *, source="command line", allow_partial=False,
            warn=None) -> dict:
     """Draw the chosen frames of ``input_path`` into ``out_dir`` as
@@ -295,6 +334,7 @@ def render(input_path, out_dir: Path, opts, *, source="command line", allow_part
     size = parse_size(opts.size, source)
     frames = read_frames(name, pick_frames(opts, source), source, allow_partial, warn)
     colouring = Colouring(opts.color, frames)
+    renderer, renderer_name = choose_renderer(opts.renderer, source, warn)
     top = float(np.max(frames.pos[:, :, 2] + frames.diameter / 2.0))
     stem = output_stem(name)
     made = made_by(name, "render", f"{opts.view} view, colour by {opts.color}")
@@ -306,7 +346,7 @@ def render(input_path, out_dir: Path, opts, *, source="command line", allow_part
 
         images = []
         for k in range(len(frames.index)):
-            image, _ = draw_frame(frames, k, colouring, opts.view, size, top)
+            image, _ = draw_frame(frames, k, colouring, opts.view, size, top, renderer)
             fname = f"{stem}_{int(frames.index[k]):06d}.png"
             imsave(tmp / fname, image, metadata={
                 "Software": f"bedsim {__version__}",
@@ -320,7 +360,7 @@ def render(input_path, out_dir: Path, opts, *, source="command line", allow_part
                 write_movie(tmp / f"{stem}{suffix}", images, opts.fps, made)
                 written.append(f"{stem}{suffix}")
     return {"files": [out_dir / f for f in written], "frames": len(frames.index),
-            "renderer": "bedsim's sphere renderer (numpy, legend by matplotlib)"}
+            "renderer": renderer_name}
 
 
 def write_movie(path: Path, images, fps: float, made: str) -> None:
@@ -339,8 +379,8 @@ def write_movie(path: Path, images, fps: float, made: str) -> None:
     h, w = images[0].shape[:2]
     ph, pw = h % 2, w % 2
     with imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=1,
-                            ffmpeg_params=["-pix_fmt", "yuv420p", "-metadata",
-                                           f"comment={made}"]) as writer:
+                            pixelformat="yuv420p",
+                            ffmpeg_params=["-metadata", f"comment={made}"]) as writer:
         for im in images:
             if ph or pw:
                 im = np.pad(im, ((0, ph), (0, pw), (0, 0)), constant_values=255)

@@ -382,6 +382,9 @@ TOOL_SCHEMAS: dict[str, tuple[Key, ...]] = {
         Key("render.movie", "bool", False, "-", "render: also an MP4 of the frames."),
         Key("render.gif", "bool", False, "-", "render: also an animated GIF of the frames."),
         Key("render.fps", "float", 25.0, "1/s", "render: movie frames per second.", gt=0),
+        Key("render.renderer", "choice", "auto", "-",
+            "render: `ovito` (OVITO's Tachyon ray tracer), `spheres` (bedsim's own) or `auto` "
+            "(OVITO where it can render, else bedsim's).", choices=("auto", "ovito", "spheres")),
     ),
 }
 

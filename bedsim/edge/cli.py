@@ -399,17 +399,19 @@ def export_cmd(input_file, output, fmt, frames, sets, allow_partial, quiet):
 @click.option("--movie", is_flag=True, help="Also an MP4 of the frames.")
 @click.option("--gif", is_flag=True, help="Also an animated GIF.")
 @click.option("--fps", type=float, default=None, help="Movie frames per second (25).")
+@click.option("--renderer", type=click.Choice(["auto", "ovito", "spheres"]), default=None,
+              help="OVITO's ray tracer, bedsim's sphere renderer, or auto (OVITO if it works).")
 @_set_option
 @_partial_option
 @_quiet_option
 def render_cmd(input_file, output, frames, times, event, window, color, view, size, movie, gif,
-               fps, sets, allow_partial, quiet):
+               fps, renderer, sets, allow_partial, quiet):
     """Pictures (and a movie) of the frames of a bed or run file."""
     try:
         # a flag not given leaves the case file's value (flags only switch on)
         given = dict(frames=_yaml_text(frames), times=_yaml_text(times), event=event or None,
                      window=window, color=color, view=view, size=_yaml_text(size),
-                     movie=movie or None, gif=gif or None, fps=fps)
+                     movie=movie or None, gif=gif or None, fps=fps, renderer=renderer)
         opts = _tool_options("render", [input_file], "input",
                              _option_sets("render", **{k: _yaml_value(v) for k, v in
                                                        given.items()}), sets)
