@@ -183,3 +183,21 @@ def test_checkpoint_state_round_trips_arrays_and_attributes(tmp_path):
     assert not list(checkpoint.folder(target).glob(".*tmp"))  # no temporary file left
     checkpoint.remove(target)
     assert checkpoint.read_state(target) is None
+
+
+def test_a_checkpoint_of_other_engine_arrays_is_refused_before_anything_changes():
+    # (a checkpoint written before the contact capacity followed from the
+    # mixture had 2 + 32 columns of cached contacts)
+    from bedsim.edge.errors import InputError
+
+    from .enginekit import MIXED_BED, sim_from_case_text
+
+    sim = sim_from_case_text(MIXED_BED)
+    arrays = sim.checkpoint_arrays()
+    arrays["v_looked"] = arrays["v_looked"][:, :34]
+    before = sim.pos.copy()
+    arrays["g_pos"] = arrays["g_pos"] + 1.0
+    with pytest.raises(InputError, match="v_looked.*another version of bedsim"):
+        sim.restore(arrays)
+    np.testing.assert_array_equal(sim.pos, before)
+

@@ -207,7 +207,7 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         attrs["grains_from"] = ("scene.particles" if case.scene.particles is not None
                                 else "bed file" if bed_path is not None else "built from the case")
     else:
-        sim.restore(arrays)
+        sim.restore(arrays, str(checkpoint.folder(out_path)))
     writer = RunWriter(out_path, diameter=grains.diameter, fixed=grains.fixed.astype(np.int8),
                        attrs=attrs, flush_frames=case.output.flush_frames,
                        resume=None if saved is None else (chunks, hiding))

@@ -39,6 +39,7 @@ from bedsim.core.records import Flow, GrainArrays, Grains, Grid, Ledger, Verdict
 from bedsim.core.state import NONE, RESTING, STALE
 from bedsim.core.step import buffers, diagnostics, loop, momentum
 from bedsim.driver import guards
+from bedsim.edge.errors import InputError
 
 
 class BufferOverflow(guards.GuardError):
@@ -283,12 +284,23 @@ class Simulation:
             out["contacts_pos"], out["contacts_count"] = (a.copy() for a in self._contacts_memory)
         return out
 
-    def restore(self, arrays) -> None:
+    def restore(self, arrays, source: str = "checkpoint") -> None:
         """Take up the state of :meth:`checkpoint_arrays` (of a simulation of
-        the same grains and case), in place of the current one."""
-        for prefix, record, names in (("g", self.grains, self._SAVED),
-                                      ("v", self.verdicts, self._SAVED_VERDICTS),
-                                      ("l", self.ledger, self._SAVED_LEDGER)):
+        the same grains and case), in place of the current one. A checkpoint
+        whose arrays are not the engine's (another version wrote it: the
+        contact capacity, say) is an :class:`InputError` naming ``source``,
+        before anything changes."""
+        groups = (("g", self.grains, self._SAVED), ("v", self.verdicts, self._SAVED_VERDICTS),
+                  ("l", self.ledger, self._SAVED_LEDGER))
+        for prefix, record, names in groups:
+            for k in names:
+                mine, saved = getattr(record, k), arrays.get(f"{prefix}_{k}")
+                if saved is None or np.shape(saved) != mine.shape:
+                    got = "none" if saved is None else f"shape {np.shape(saved)}"
+                    raise InputError(source, f"{prefix}_{k}", f"{got}, where this engine "
+                                     f"needs {mine.shape}: another version of bedsim wrote it; "
+                                     "start the run afresh (without --resume)")
+        for prefix, record, names in groups:
             for k in names:
                 getattr(record, k)[...] = arrays[f"{prefix}_{k}"]
         self._p0 = np.array(arrays["p0"], dtype=float)
