@@ -212,3 +212,16 @@ def test_the_renderer_falls_back_to_bedsims_own_and_says_why(monkeypatch):
         choose_renderer("ovito", "case.yaml")
     assert choose_renderer("spheres", "case.yaml")[0] == "spheres"
 
+
+
+def test_a_render_case_file_does_the_same(run_file, tmp_path):  # noqa: F811
+    from matplotlib.image import imread
+
+    case = tmp_path / "r.yaml"
+    case.write_text(f"render: {{input: {run_file}, frames: '-1', size: 200x150, view: plan, "
+                    "renderer: spheres}\n")
+    res = bedsim("render", case, "-o", tmp_path / "out")
+    assert res.returncode == 0, res.stderr
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["r_000004.png"]
+    assert imread(tmp_path / "out" / "r_000004.png").shape[:2] == (150, 200)
+    assert "bedsim's sphere renderer" in res.stderr
