@@ -377,7 +377,8 @@ def export_cmd(input_file, output, fmt, frames, sets, allow_partial, quiet):
         _fail(err)
     if not quiet:
         files = summary["files"]
-        click.echo(f"{out}: {summary['frames']} frames in {len(files)} files "
+        click.echo(f"{out}: {_count(summary['frames'], 'frame')} in "
+                   f"{_count(len(files), 'file')} "
                    f"({files[-1].name})", err=True)
 
 
@@ -421,10 +422,14 @@ def render_cmd(input_file, output, frames, times, event, window, color, view, si
         summary = render(opts.input, out, opts, allow_partial=allow_partial, warn=_note)
     except InputError as err:
         _fail(err)
-    _note(f"{summary['frames']} frames drawn by {summary['renderer']}")
+    _note(f"{_count(summary['frames'], 'frame')} drawn by {summary['renderer']}")
     if not quiet:
         files = summary["files"]
-        click.echo(f"{out}: {len(files)} files ({files[-1].name})", err=True)
+        click.echo(f"{out}: {_count(len(files), 'file')} ({files[-1].name})", err=True)
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _yaml_text(value):
