@@ -65,7 +65,7 @@ def _centre_shade(renderer):
 def test_the_plan_view_puts_each_grain_at_its_pixels_in_its_legend_colour(three, renderer):
     from matplotlib.colors import to_rgb
 
-    frames = read_frames(str(three), lambda t, ds: [0], "test")
+    frames = read_frames(str(three), lambda t, ds: [0])
     image, to_pixel = draw_frame(frames, 0, Colouring("state", frames), "plan", (800, 600), 0.012,
                                  renderer)
     assert image.shape == (600, 800, 3)
@@ -94,7 +94,7 @@ def test_the_plan_view_puts_each_grain_at_its_pixels_in_its_legend_colour(three,
 def test_a_grain_across_the_box_edge_is_drawn_on_both_sides(three, renderer):
     from bedsim.analysis.render import Frames
 
-    f = read_frames(str(three), lambda t, ds: [0], "test")
+    f = read_frames(str(three), lambda t, ds: [0])
     pos = f.pos.copy()
     pos[0, 0] = [0.0595, 0.02, 0.004]  # 0.5 mm from x = L, radius 4 mm
     f = Frames(**{**f.__dict__, "pos": pos})
@@ -108,7 +108,7 @@ def test_a_grain_across_the_box_edge_is_drawn_on_both_sides(three, renderer):
 def test_colours_follow_the_colour_bar_for_diameter(three, renderer):
     import matplotlib
 
-    frames = read_frames(str(three), lambda t, ds: [0], "test")
+    frames = read_frames(str(three), lambda t, ds: [0])
     colouring = Colouring("diameter", frames)
     image, to_pixel = draw_frame(frames, 0, colouring, "plan", (800, 600), 0.012, renderer)
     cmap = matplotlib.colormaps["viridis"]

@@ -10,7 +10,6 @@ Pillow). docs/render.md describes the views and colours.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +18,7 @@ from bedsim import __version__
 from bedsim.analysis.spheres import Canvas, periodic_images, view_rotation
 from bedsim.edge.errors import InputError
 from bedsim.io.export import FRAME_DIGITS, made_by, output_stem, staged
-from bedsim.io.netcdf import check_complete, open_netcdf
+from bedsim.io.netcdf import Frames, read_frames
 
 STATE_COLOURS = {1: ("free", "#d62728"), 2: ("rolling on one", "#ff7f0e"),
                  3: ("rolling on two", "#e8c100"), 4: ("resting", "#9fb7c6"),
@@ -33,22 +32,6 @@ NO_VALUE = (0.75, 0.75, 0.75)
 BACKGROUND = (1.0, 1.0, 1.0)
 
 
-@dataclass(frozen=True)
-class Frames:
-    """The frames of a bed or run file that a render needs."""
-
-    index: np.ndarray      # (F,) frame indices in the file
-    time: np.ndarray       # (F,) [s]
-    pos: np.ndarray        # (F, N, 3) [m]
-    vel: np.ndarray        # (F, N, 3) [m/s]
-    state: np.ndarray      # (F, N) int
-    u_forcing: np.ndarray  # (F,) [m/s], NaN where unknown
-    diameter: np.ndarray   # (N,) [m]
-    hiding: np.ndarray     # (N,) [1], NaN where unknown
-    length: float
-    width: float
-
-
 def event_window(flux_time, flux, window: float, times) -> tuple[float, float]:
     """``(t0, t1)`` [s]: ``window`` either side of the middle of the flux bin
     with the largest flux (``flux_time`` its end times)."""
@@ -57,34 +40,6 @@ def event_window(flux_time, flux, window: float, times) -> tuple[float, float]:
     start = flux_time[k - 1] if k > 0 else min(float(times[0]), 0.0)
     mid = 0.5 * (start + flux_time[k])
     return mid - window, mid + window
-
-
-def read_frames(name, picked_by, source, allow_partial=False, warn=None) -> Frames:
-    """Frames of ``name`` chosen by ``picked_by(times, ds)`` (a function of
-    the file's frame times and the open dataset, returning indices)."""
-    with open_netcdf(name) as ds:
-        attrs = {k: ds.getncattr(k) for k in ds.ncattrs()}
-        check_complete(name, attrs, allow_partial, warn)
-        if "time" not in ds.dimensions or "x" not in ds.variables:
-            raise InputError(name, "time", "has no frames of grains: give a bed or run file")
-        times = np.asarray(ds["time"][:], dtype=float)
-        if times.size == 0:
-            raise InputError(name, "time", "the file has no frames")
-        picked = np.asarray(picked_by(times, ds), dtype=int)
-        get = lambda v: np.asarray(ds[v][picked, :], dtype=float)  # noqa: E731
-        pos = np.stack([get(v) for v in ("x", "y", "z")], axis=2)
-        vel = (np.stack([get(v) for v in ("vx", "vy", "vz")], axis=2)
-               if "vx" in ds.variables else np.zeros_like(pos))
-        n = pos.shape[1]
-        return Frames(
-            index=picked, time=times[picked], pos=pos, vel=vel,
-            state=np.asarray(ds["state"][picked, :], dtype=int),
-            u_forcing=(np.asarray(ds["u_forcing"][picked], dtype=float)
-                       if "u_forcing" in ds.variables else np.full(len(picked), np.nan)),
-            diameter=np.asarray(ds["diameter"][:], dtype=float),
-            hiding=(np.asarray(ds["hiding"][:], dtype=float) if "hiding" in ds.variables
-                    else np.full(n, np.nan)),
-            length=float(attrs["domain_length"]), width=float(attrs["domain_width"]))
 
 
 class Colouring:
@@ -332,7 +287,7 @@ def render(input_path, out_dir: Path, opts, *, source="command line", allow_part
     "renderer": name}``."""
     name = str(input_path)
     size = parse_size(opts.size, source)
-    frames = read_frames(name, pick_frames(opts, source), source, allow_partial, warn)
+    frames = read_frames(name, pick_frames(opts, source), allow_partial, warn)
     colouring = Colouring(opts.color, frames)
     renderer, renderer_name = choose_renderer(opts.renderer, source, warn)
     top = float(np.max(frames.pos[:, :, 2] + frames.diameter / 2.0))

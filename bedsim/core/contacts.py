@@ -93,8 +93,13 @@ def contact_capacity(radius, tol):
     n = radius.shape[0]
     if n == 0:
         return 1
-    r_big = radius.max()
-    r_small = radius.min()
+    return capacity_for(radius.max(), radius.min(), n, tol)
+
+
+@jit
+def capacity_for(r_big, r_small, n, tol):
+    """:func:`contact_capacity` of ``n`` grains of radii from ``r_small`` to
+    ``r_big`` [m]: :func:`capacity_bound` plus the floor, at most ``n + 1``."""
     bound = capacity_bound(r_big, r_small, GAP_TOLERANCES * tol, OVERLAP_TOLERANCES * tol)
     if bound < 0 or bound > n:
         return n + 1

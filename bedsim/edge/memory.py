@@ -39,13 +39,11 @@ def contacts_per_grain(case) -> int:
     """The engine's contact capacity for the case's size range
     (:func:`bedsim.core.contacts.contact_capacity`): a resting grain's
     cached contacts take 8 bytes a slot."""
-    from bedsim.core.contacts import GAP_TOLERANCES, OVERLAP_TOLERANCES, capacity_bound
+    from bedsim.core.contacts import capacity_for
 
     g = case.grains
     lo, hi = (g.diameter, g.diameter) if g.distribution == "uniform" else (g.min, g.max)
-    tol = case.collisions.tolerance
-    bound = capacity_bound(hi / 2.0, lo / 2.0, GAP_TOLERANCES * tol, OVERLAP_TOLERANCES * tol)
-    return int(case.bed.count) + 1 if bound < 0 else min(bound, int(case.bed.count)) + 1
+    return int(capacity_for(hi / 2.0, lo / 2.0, int(case.bed.count), case.collisions.tolerance))
 
 
 def estimate(case, build: bool) -> dict[str, float]:

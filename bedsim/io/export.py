@@ -157,17 +157,11 @@ def made_by(name, what: str, detail: str) -> str:
     """How a file made from output file ``name`` was made: the bedsim
     version, ``what`` (the command), the input's name and SHA-256 (first 16
     hex digits), ``detail`` and the command line."""
-    import hashlib
-
     from bedsim import __version__
-    from bedsim.io.netcdf import command_line
+    from bedsim.io.netcdf import command_line, file_digest
 
-    h = hashlib.sha256()
-    with open(name, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
     return (f"bedsim {__version__} {what} of {Path(str(name)).name} (sha256 "
-            f"{h.hexdigest()[:16]}), {detail}; command: {command_line()}")
+            f"{file_digest(name)}), {detail}; command: {command_line()}")
 
 
 def output_stem(name) -> str:

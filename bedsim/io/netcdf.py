@@ -20,6 +20,7 @@ import math
 import os
 import shlex
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import netCDF4
@@ -92,21 +93,22 @@ def provenance_attrs(case, *, d50, d50_number, title):
     }
 
 
+def file_digest(path) -> str:
+    """The first 16 hex digits of the SHA-256 of the file ``path``."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()[:16]
+
+
 def input_files(paths) -> str:
     """The ``input_files`` attribute: each input file (None skipped) by name
     and the first 16 hex digits of its SHA-256, joined by ``"; "``."""
-    import hashlib
-
-    parts = []
-    for path in paths:
-        if path is None:
-            continue
-        digest = hashlib.sha256()
-        with open(path, "rb") as fh:
-            for block in iter(lambda: fh.read(1 << 20), b""):
-                digest.update(block)
-        parts.append(f"{Path(path).name} sha256:{digest.hexdigest()[:16]}")
-    return "; ".join(parts)
+    return "; ".join(f"{Path(path).name} sha256:{file_digest(path)}" for path in paths
+                     if path is not None)
 
 
 def _grain_vars(ds, diameter, fixed):
@@ -557,3 +559,64 @@ def grains_from_file(path, case, frame=-1, allow_partial=False, warn=None,
     if not np.all(np.isfinite(pos)) or not np.all(diameter > 0):
         raise InputError(name, "x", "positions must be finite and diameters positive")
     return Grains(pos=pos, vel=vel, diameter=diameter, fixed=fixed)
+
+
+@dataclass(frozen=True)
+class Frames:
+    """Frames of a bed or run file, for the readers of output files
+    (``bedsim render``, ``bedsim export``)."""
+
+    index: np.ndarray       # (F,) frame indices in the file
+    time: np.ndarray        # (F,) [s]
+    pos: np.ndarray         # (F, N, 3) [m]
+    vel: np.ndarray         # (F, N, 3) [m/s] (zero in a file without velocities)
+    state: np.ndarray       # (F, N) int8
+    n_contacts: np.ndarray | None  # (F, N) int16, None in a file without them
+    u_forcing: np.ndarray   # (F,) [m/s], NaN where unknown
+    diameter: np.ndarray    # (N,) [m]
+    fixed: np.ndarray       # (N,) int8
+    hiding: np.ndarray      # (N,) [1], NaN where unknown
+    length: float           # the periodic box [m]
+    width: float
+
+
+def read_frames(name, picked_by, allow_partial=False, warn=None) -> Frames:
+    """The frames of the bed or run file ``name`` that ``picked_by(times,
+    ds)`` chooses (a function of the file's frame times [s] and the open
+    dataset, returning indices; it raises :class:`InputError` for a bad
+    choice). A partial run is refused unless ``allow_partial``
+    (:func:`check_complete`); a file without frames is an :class:`InputError`."""
+    name = str(name)
+    with open_netcdf(name) as ds:
+        attrs = {k: ds.getncattr(k) for k in ds.ncattrs()}
+        check_complete(name, attrs, allow_partial, warn)
+        if "time" not in ds.dimensions or "x" not in ds.variables:
+            raise InputError(name, "time", "has no frames of grains: give a bed or run file")
+        for key in ("domain_length", "domain_width"):
+            if key not in attrs:
+                raise InputError(name, key, "missing: not a bedsim bed or run file")
+        times = np.asarray(ds["time"][:], dtype=float)
+        if times.size == 0:
+            raise InputError(name, "time", "the file has no frames")
+        picked = np.asarray(picked_by(times, ds), dtype=int)
+
+        def get(v, dtype=float):
+            return np.asarray(ds[v][picked, :]).astype(dtype)
+
+        pos = np.stack([get(v) for v in ("x", "y", "z")], axis=2)
+        vel = (np.stack([get(v) for v in ("vx", "vy", "vz")], axis=2)
+               if all(v in ds.variables for v in ("vx", "vy", "vz")) else np.zeros_like(pos))
+        n = pos.shape[1]
+        diameter = np.asarray(ds["diameter"][:], dtype=float)
+        return Frames(
+            index=picked, time=times[picked], pos=pos, vel=vel, state=get("state", np.int8),
+            n_contacts=get("n_contacts", np.int16) if "n_contacts" in ds.variables else None,
+            u_forcing=(np.asarray(ds["u_forcing"][picked], dtype=float)
+                       if "u_forcing" in ds.variables else np.full(len(picked), np.nan)),
+            diameter=diameter,
+            fixed=(np.asarray(ds["fixed"][:]).astype(np.int8) if "fixed" in ds.variables
+                   else np.zeros(n, np.int8)),
+            hiding=(np.asarray(ds["hiding"][:], dtype=float) if "hiding" in ds.variables
+                    else np.full(n, np.nan)),
+            length=float(attrs["domain_length"]), width=float(attrs["domain_width"]))
+
