@@ -31,10 +31,11 @@ from bedsim.edge.case import load_case
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 
 MACHINES = {
-    "ci-2026-12-16": "the x86-64 CI machines of every stop up to 2026-12-16",
     "epyc-avx2": ("AMD EPYC with AVX2 and FMA and no AVX-512, numpy 2.4.6, numba 0.68.1 "
-                  "(2026-12-17: the same hashes from 7bebd83, the last commit checked on the "
-                  "machines above, and from 66fc62d)"),
+                  "(2026-12-17: the same hashes from 7bebd83 and from 66fc62d; 2026-12-20: "
+                  "recorded again after the change to impacts between moving grains). The "
+                  "x86-64 CI machines of the stops up to 2026-12-16 had hashes of their own, "
+                  "which that change retired; such a machine adds its hash from this commit"),
 }
 
 GOLDEN = {
@@ -43,11 +44,14 @@ GOLDEN = {
     # into layers) while the step's buffers held 24 contacts: grain 38, the
     # largest of the bed (16.4 mm), touches 27 small ones, overflowed them and
     # stayed unclassified (state 4); with the one capacity of 32 it is locked.
-    "paper_mixed": (200, {"95207e146b88ef2a": "ci-2026-12-16",
-                          "3ef9094d3b9c5440": "epyc-avx2"}),
-    # 500 steps at its 0.1 ms: 0.05 s
-    "demo": (500, {"c28f427d8b81c02c": "ci-2026-12-16",
-                   "1e8a59656341dc8e": "epyc-avx2"}),
+    # Was 95207e146b88ef2a (ci-2026-12-16) and 3ef9094d3b9c5440 (epyc-avx2)
+    # until a grain that hits a moving grain stopped losing its motion toward
+    # it (it waits for that grain's step, or its step ends at the contact:
+    # docs/engine.md, "Collisions"); recorded again on epyc-avx2 only.
+    "paper_mixed": (200, {"d36b00d792daad17": "epyc-avx2"}),
+    # 500 steps at its 0.1 ms: 0.05 s. Was c28f427d8b81c02c and
+    # 1e8a59656341dc8e until the same change.
+    "demo": (500, {"13b1fea6661a88b1": "epyc-avx2"}),
 }
 
 

@@ -129,5 +129,8 @@ World = namedtuple("World", [
     "ledger",    # Ledger
     "slack",     # float [m]: how far any grain can move in this step (stale cell lists)
     "step",      # int: the step's number (t = step dt)
+    "done",      # (N,) bool: visited in this step's sweep
+    "resume",    # (N, 2) float64 [s]: a suspended grain's time and the step time it
+                 # has left (negative: not suspended)
 ])
 """Everything one step works on, built once per step by the step loop."""

@@ -29,15 +29,17 @@ from bedsim.core.step.diagnostics import (
     PHASE_SUPPORTS,
     PHASE_WAKE,
     STAT_AMBIGUOUS,
+    STAT_CUT,
     STAT_DEGENERATE,
     STAT_EVENT_CAP,
     STAT_JAMS,
     STAT_LOSSES,
     STAT_MOVING_STEPS,
+    STAT_WAITS,
 )
 from bedsim.core.step.events import deepens_overlap, earliest_collision, exact_contact, locate_loss
 from bedsim.core.step.forces import grain_force, wake_list
-from bedsim.core.step.impacts import JAMMED, MAX_PARTNERS, REBOUND, REFUSED, RESTS, impact
+from bedsim.core.step.impacts import CUT, JAMMED, MAX_PARTNERS, REBOUND, REFUSED, RESTS, impact
 from bedsim.core.step.integrate import onto_supports, rk4, settle_on_supports
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE, invalidate_around, invalidate_wake
 from bedsim.core.step.momentum import SRC_FALLBACK, SRC_REST, add_into, book, clear
@@ -118,13 +120,10 @@ def reselect(i, x0, v0, tt, nwc, partners, n_partners, forced, sups, force, best
     kt = resting_contacts(i, x0, r, g, w.grid, prm, w.slack, scr)
     if kt < 0:
         kt = 0
-    # moving grains hit in this step may carry the grain like supports
-    # for the rest of it (they stand still while this grain moves), so
-    # the grains slide along each other instead of interpenetrating
+    # resting grains just hit touch even if the located contact left a gap
+    # a little over the tolerance (a slow approach)
     for p in range(n_partners):
         j = partners[p]
-        # a grain just hit is touching even if the located contact
-        # left a gap a little over the tolerance (slow approach)
         if (not holds_value(scr.idx, kt, j)
                 and surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
                 < TOUCH_TOL_SCALE * prm.tol):
@@ -165,6 +164,21 @@ def current_supports(i, g, sups):
 
 
 @jit
+def write_back(i, x_start, x0, v0, sups, k, w):
+    """Moving grain ``i`` at (x0, v0) on its ``k`` supports ``sups``: written
+    back, its step's impulses booked, wrapped into the box."""
+    g = w.grains
+    for q in range(3):
+        g.pos[i, q] = x0[q]
+        g.vel[i, q] = v0[q]
+    for s in range(2):
+        g.sup[i, s] = sups[s] if s < k else NONE
+    g.state[i] = 1 + k
+    add_into(w.ledger.impulse, w.scr.pend)
+    wrap_and_count(i, x_start, g, w.prm, w.ledger.crossing)
+
+
+@jit
 def finish_step(i, t, x_start, x0, v0, sups, k, w):
     """Moving grain ``i`` ends its step at (x0, v0) on supports ``sups``:
     written back, wrapped into the box, at rest if slow and held, and the
@@ -175,14 +189,7 @@ def finish_step(i, t, x_start, x0, v0, sups, k, w):
         # where the step began it overlapped nothing new
         stop_in_place(i, STAT_JAMS, t, w)
         return
-    for q in range(3):
-        g.pos[i, q] = x0[q]
-        g.vel[i, q] = v0[q]
-    for s in range(2):
-        g.sup[i, s] = sups[s] if s < k else NONE
-    g.state[i] = 1 + k
-    add_into(w.ledger.impulse, w.scr.pend)
-    wrap_and_count(i, x_start, g, prm, w.ledger.crossing)
+    write_back(i, x_start, x0, v0, sups, k, w)
     vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
     if vmag < prm.rest_speed and try_rest(i, t + prm.dt, g, w.verdicts, w.grid, w.flow, prm,
                                           w.slack, w.scr, w.ledger.stats):
@@ -226,13 +233,17 @@ def blocked_again(s_col, j_col, last_zero, forced, vstart, prm):
 
 
 @jit
-def ends_step(outcome, i, t, x_start, x0, v0, kt, w):
+def ends_step(outcome, i, t, x_start, x0, v0, sups, k, kt, w):
     """Carry out an impact's outcome that ends grain ``i``'s step: refused
-    (nothing written back), jammed (stopped where the step began) or come
+    (nothing written back), jammed (stopped where the step began), cut
+    (written back at the impact, on its ``k`` supports ``sups``) or come
     to rest at ``x0`` (from ``v0``) on its ``kt`` contacts. Returns whether
     it ended."""
     if outcome == REFUSED:
         return True  # nothing was written back: the grain stays as it was
+    if outcome == CUT:
+        finish_step(i, t, x_start, x0, v0, sups, k, w)
+        return True
     if outcome == JAMMED:
         stop_in_place(i, STAT_JAMS, t, w)
         return True
@@ -249,9 +260,25 @@ def ends_step(outcome, i, t, x_start, x0, v0, kt, w):
 
 
 @jit
-def advance(i, t, w):
-    """Advance moving grain ``i`` from ``t`` [s] over one step, handling every
-    event inside it in time order."""
+def suspend(i, tt, h, x_start, x0, v0, sups, k, w):
+    """Moving grain ``i`` has hit moving grain ``j`` that the sweep has not
+    reached yet and would run on into where ``j`` stands: it waits at its
+    contact state (x0, v0) at ``tt`` [s] on its ``k`` supports ``sups``
+    (written back) while ``j`` takes its step, and then goes on for the
+    ``h`` [s] it has left (``w.resume``)."""
+    g = w.grains
+    write_back(i, x_start, x0, v0, sups, k, w)
+    invalidate_wake(i, g, w.grid, w.flow.zeta, w.prm, w.slack, w.verdicts, w.scr.cand)
+    w.resume[i, 0] = tt
+    w.resume[i, 1] = h
+
+
+@jit
+def advance(i, t, t_from, h_left, w):
+    """Advance moving grain ``i`` from ``t_from`` [s] for ``h_left`` [s], to
+    the end of the step that began at ``t``, handling every event inside it
+    in time order. Returns the moving grain the sweep must advance before
+    ``i`` goes on (``i`` suspended, :func:`suspend`), or ``NONE``."""
     g, prm, scr, stats = w.grains, w.prm, w.scr, w.ledger.stats
     r = g.radius[i]
     x0 = g.pos[i].copy()
@@ -264,14 +291,15 @@ def advance(i, t, w):
     force = np.empty(3)
     best = np.empty(2, dtype=np.int64)
     k, need_select = current_supports(i, g, sups)
-    h = prm.dt
-    tt = t
+    h = h_left
+    tt = t_from
     partners = np.empty(MAX_PARTNERS, dtype=np.int64)
     n_partners = 0
     last_zero = NONE
     forced = NONE
     zero_loss = False  # the last leg lost a support at its start
-    stats[STAT_MOVING_STEPS] += 1
+    if t_from == t:
+        stats[STAT_MOVING_STEPS] += 1
     clear(scr.pend)
     c0 = cycles()
     if vstart < prm.rest_speed:
@@ -294,7 +322,7 @@ def advance(i, t, w):
                          w)
             if k < 0:
                 stop_in_place(i, STAT_JAMS, t, w)
-                return
+                return NONE
             need_select = False
         c0 = cycles()
         stats[PHASE_SUPPORTS] += c0 - c1
@@ -315,7 +343,7 @@ def advance(i, t, w):
             jam, forced, last_zero = blocked_again(s_col, j_col, last_zero, forced, vstart, prm)
             if jam:
                 stop_in_place(i, STAT_JAMS, t, w)
-                return
+                return NONE
             if s_col > 0.0:
                 s_col = exact_contact(j_col, x0, v0, tt, s_col, ctx, xs, vs, x1, v1, lam)
             else:
@@ -328,9 +356,18 @@ def advance(i, t, w):
             v0[:] = v1
             add_into(scr.pend, scr.imp[0])
             outcome, n_partners, kt = impact(i, j_col, tt, x0, v0, sups, k, nwc, partners,
-                                             n_partners, w)
-            if ends_step(outcome, i, t, x_start, x0, v0, kt, w):
-                return
+                                             n_partners, s_col == 0.0, w)
+            if outcome == CUT and h > 0.0 and not w.done[j_col]:
+                if deepens_overlap(i, x0, g.pos[i], g, w.grid, prm, w.slack, scr.cand):
+                    stop_in_place(i, STAT_JAMS, t, w)  # the push-out went into a third grain
+                    return NONE
+                stats[STAT_WAITS] += 1
+                suspend(i, tt, h, x_start, x0, v0, sups, k, w)
+                return j_col
+            if outcome == CUT:
+                stats[STAT_CUT] += 1
+            if ends_step(outcome, i, t, x_start, x0, v0, sups, k, kt, w):
+                return NONE
             need_select = need_select or outcome != REBOUND
             stats[PHASE_IMPACT] += cycles() - c2
             if h <= 0.0:
@@ -340,7 +377,7 @@ def advance(i, t, w):
             # the supports chosen afresh let go at once again: no set carries
             # it (an ambiguous choice), a jam
             stop_in_place(i, STAT_JAMS, t, w)
-            return
+            return NONE
         zero_loss = s_loss == 0.0
         x0[:] = x1
         v0[:] = v1
@@ -356,7 +393,8 @@ def advance(i, t, w):
     if h > 0.0:
         # out of events (a cluster of grains pressing on each other): a jam
         stop_in_place(i, STAT_EVENT_CAP, t, w)
-        return
+        return NONE
     c0 = cycles()
     finish_step(i, t, x_start, x0, v0, sups, k, w)
     stats[PHASE_SETTLE] += cycles() - c0
+    return NONE

@@ -4,8 +4,11 @@ docs/engine.md, "Collisions").
 With a resting or fixed grain or the floor: rebound with restitution ``e``
 above the critical Stokes number in free flight, else the normal velocity is
 removed and the grain rolls on (a rolling grain always impacts damped).
-Between moving grains: ``binary`` (momentum-conserving, the same law with
-the reduced mass) or ``refuse`` (the paper's rule: the step is reverted).
+Between moving grains that meet inside a step: ``binary`` (momentum-conserving,
+the same law with the reduced mass on the relative approach speed; the grains
+that press on each other were given their contact impulses at the start of the
+step, :mod:`bedsim.core.step.clusters`) or ``refuse`` (the paper's rule: the
+step is reverted).
 """
 
 from __future__ import annotations
@@ -17,7 +20,13 @@ from bedsim.core.geometry import surface_gap
 from bedsim.core.jit import jit
 from bedsim.core.motion import remove_normal_velocity, support_normal
 from bedsim.core.state import FLOOR, RESTING
-from bedsim.core.step.diagnostics import STAT_BINARY, STAT_DAMPED, STAT_REBOUNDS, STAT_REFUSED
+from bedsim.core.step.diagnostics import (
+    STAT_BINARY,
+    STAT_BINARY_START,
+    STAT_DAMPED,
+    STAT_REBOUNDS,
+    STAT_REFUSED,
+)
 from bedsim.core.step.events import deepens_overlap
 from bedsim.core.step.forces import grain_force, normal_mass
 from bedsim.core.step.invalidate import invalidate_around
@@ -40,6 +49,7 @@ RESELECT = 1   # choose the supports afresh
 RESTS = 2      # the grain comes to rest at its contact state (contacts in scr)
 JAMMED = 3     # a jam: the grain stops where the step began
 REFUSED = 4    # the paper's rule: the step is refused, the grain stays as it was
+CUT = 5        # the step ends at the impact, the grain at its contact state
 
 
 @jit
@@ -109,8 +119,10 @@ def _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w):
 @jit
 def _binary(i, j, v0, n_c, rj, w):
     """Momentum-conserving impact of moving grains ``i`` (velocity ``v0``)
-    and ``j``, the same law with the reduced mass; ``j`` keeps only its
-    motion along its own supports."""
+    and ``j``: the Stokes-number law on their relative approach speed, with
+    the reduced mass; ``j`` keeps only its motion along its own supports.
+    Returns whether ``i`` still moves toward where ``j`` is now (``j``
+    stands still while ``i`` moves: the sequential update)."""
     g, prm, stats = w.grains, w.prm, w.ledger.stats
     pend, led = w.scr.pend, w.ledger.impulse
     vel = g.vel
@@ -127,13 +139,6 @@ def _binary(i, j, v0, n_c, rj, w):
     jn = (1.0 + e_eff) * app * mi * mj / (mi + mj)
     book_contact_impulse(pend, SRC_BINARY, ms_i, mi, jn, n_c)
     book_contact_impulse(led, SRC_BINARY, ms_j, mj, -jn, n_c)
-    # j stands still while this grain moves (sequential update):
-    # no approach toward where it is now
-    vn_i = v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2]
-    if vn_i < 0.0:
-        for q in range(3):
-            v0[q] -= vn_i * n_c[q]
-        book(pend, SRC_PARTNER, -ms_i * vn_i, n_c)
     if prm.planted_sink > 0.0:
         # a test's deliberate, unbooked loss (the ledger must report it)
         for q in range(3):
@@ -158,16 +163,30 @@ def _binary(i, j, v0, n_c, rj, w):
         # grains it touches (resting_contacts takes slow grains)
         invalidate_around(g.pos[j], rj, g, w.grid, prm, w.slack, w.verdicts.valid, w.scr.cand)
     stats[STAT_BINARY] += 1
+    return v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2] < 0.0
 
 
 @jit
-def impact(i, j, tt, x0, v0, sups, k, nwc, partners, n_partners, w):
+def remove_approach(i, v0, n_c, w):
+    """Remove the velocity of grain ``i`` toward a moving grain (normal ``n_c``
+    toward ``i``) that stands where it ended its step (booked as
+    ``partner_normal_removed``)."""
+    vn = v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2]
+    if vn < 0.0:
+        for q in range(3):
+            v0[q] -= vn * n_c[q]
+        book(w.scr.pend, SRC_PARTNER, -w.prm.rho_s * w.grains.vol[i] * vn, n_c)
+
+
+@jit
+def impact(i, j, tt, x0, v0, sups, k, nwc, partners, n_partners, at_start, w):
     """Grain ``i``, at its contact state (x0, v0) [m, m/s] at time ``tt`` [s]
     on its ``k`` supports, has met grain ``j`` (or the floor): set it just
     in contact ("the position is adjusted so that the particles are just in
     contact") and apply the impact. Returns ``(outcome, n_partners, kt)``:
     one of ``REBOUND``, ``RESELECT``, ``RESTS`` (``kt`` contacts in
-    ``w.scr``), ``JAMMED``, ``REFUSED``."""
+    ``w.scr``), ``JAMMED``, ``REFUSED``, ``CUT``. ``at_start``: the contact
+    was met at the very start of a leg (counted for moving ``j``)."""
     g, prm, scr = w.grains, w.prm, w.scr
     r = g.radius[i]
     nrm = scr.nrm
@@ -187,5 +206,15 @@ def impact(i, j, tt, x0, v0, sups, k, nwc, partners, n_partners, w):
     if not prm.binary:
         w.ledger.stats[STAT_REFUSED] += 1
         return REFUSED, n_partners, 0
-    _binary(i, j, v0, n_c, rj, w)
+    if at_start:
+        w.ledger.stats[STAT_BINARY_START] += 1
+    if _binary(i, j, v0, n_c, rj, w):
+        # i would run into where j stands still for the rest of i's step: its
+        # step waits here while j moves off (j not yet advanced in this step),
+        # or, met during a leg, ends here with its velocity
+        if not (at_start and w.done[j]):
+            return CUT, n_partners, 0
+        # pressed on j, which has taken its step already: i's motion toward
+        # where j stands is removed, and j carries i like a support
+        remove_approach(i, v0, n_c, w)
     return RESELECT, add_partner(j, partners, n_partners), 0

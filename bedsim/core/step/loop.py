@@ -2,7 +2,9 @@
 algorithm, Fig. 6), and the classification of the grains at t = 0.
 
 Grains are visited in index order and each is advanced over ``dt`` with the
-others where they are (those visited earlier already at ``t + dt``). A
+others where they are (those visited earlier already at ``t + dt``); a
+grain that hits a moving grain not yet visited, and would run on into where
+it stands, waits while that grain takes its step (:func:`sweep_from`). A
 resting grain is looked at (:func:`bedsim.core.step.rest.rest_step`); one
 that starts to move, and every moving grain, is advanced by the event loop
 of :func:`bedsim.core.step.grain.advance`. ``engine.direct: true``
@@ -22,7 +24,12 @@ from bedsim.core.neighbours import fill
 from bedsim.core.records import World
 from bedsim.core.state import FREE, LOCKED, NONE, RESTING, STALE
 from bedsim.core.step.buffers import BUFFER_OVERFLOW, GRID_OVERFLOW, OK, scratch_for
-from bedsim.core.step.diagnostics import PHASE_GRID, PHASE_MOVING, PHASE_REST, STAT_STEPS
+from bedsim.core.step.diagnostics import (
+    PHASE_GRID,
+    PHASE_MOVING,
+    PHASE_REST,
+    STAT_STEPS,
+)
 from bedsim.core.step.forces import grain_force, local_velocity, wake_list
 from bedsim.core.step.grain import advance
 from bedsim.core.step.rest import begin_motion, evaluate_rest, rest_step
@@ -45,18 +52,49 @@ def step_slack(g, prm):
 
 @jit
 def step_grain(i, t, w):
-    """Grain ``i`` through the step that begins at ``t`` [s]."""
+    """Grain ``i`` through the step that begins at ``t`` [s], or, if it was
+    suspended, through the rest of it. Returns the moving grain to advance
+    before ``i`` goes on (:func:`bedsim.core.step.grain.advance`) or ``NONE``."""
     stats = w.ledger.stats
+    if w.resume[i, 1] >= 0.0:
+        c0 = cycles()
+        j = advance(i, t, w.resume[i, 0], w.resume[i, 1], w)
+        stats[PHASE_MOVING] += cycles() - c0
+        return j
     if w.grains.state[i] >= RESTING:
         c0 = cycles()
         starts = rest_step(i, t, w.grains, w.verdicts, w.grid, w.flow, w.prm, w.slack, w.scr,
                            stats, w.step)
         stats[PHASE_REST] += cycles() - c0
         if not starts:
-            return
+            return NONE
     c0 = cycles()
-    advance(i, t, w)
+    j = advance(i, t, t, w.prm.dt, w)
     stats[PHASE_MOVING] += cycles() - c0
+    return j
+
+
+@jit
+def sweep_from(i, t, w, stack):
+    """Grain ``i`` through the step that begins at ``t`` [s], and, first, every
+    moving grain it hits that would otherwise stand where it is for the rest
+    of ``i``'s motion (they are advanced while ``i`` waits at the contact;
+    ``stack`` (N,) int64 holds the waiting grains)."""
+    stack[0] = i
+    top = 1
+    w.done[i] = True
+    while top > 0:
+        a = stack[top - 1]
+        j = step_grain(a, t, w)
+        if w.scr.fault[0] != 0:
+            return
+        if j == NONE:
+            w.resume[a, 1] = -1.0
+            top -= 1
+            continue
+        w.done[j] = True
+        stack[top] = j
+        top += 1
 
 
 @jit
@@ -67,17 +105,22 @@ def run_steps(nsteps, step0, g, ver, grid, flow, prm, led):
     the step where it was, with ``fault`` (2,) the buffer and grain."""
     scr = scratch_for(g, flow.zeta.shape[0], prm.tol)
     n = g.pos.shape[0]
+    stack = np.empty(n, dtype=np.int64)
+    done = np.zeros(n, dtype=np.bool_)
+    resume = np.full((n, 2), -1.0)
     for s in range(nsteps):
         t = (step0 + s) * prm.dt
         c0 = cycles()
         if fill(g.pos, n, grid.head, grid.nxt, grid.dims, grid.sizes) >= 0:
             return s, GRID_OVERFLOW, scr.fault
-        w = World(g, ver, grid, flow, prm, scr, led, step_slack(g, prm), step0 + s)
+        done[:] = False
+        w = World(g, ver, grid, flow, prm, scr, led, step_slack(g, prm), step0 + s, done,
+                  resume)
         led.stats[PHASE_GRID] += cycles() - c0
         for i in range(n):
-            if g.fixed[i]:
+            if g.fixed[i] or done[i]:
                 continue
-            step_grain(i, t, w)
+            sweep_from(i, t, w, stack)
             if scr.fault[0] != 0:
                 return s, BUFFER_OVERFLOW, scr.fault
         led.stats[STAT_STEPS] += 1
