@@ -57,14 +57,15 @@ def member_sets(cond, seed, args):
                     f"flux.spin_up={args.spin_up}", "time.output_interval=0.05"] + args.set
 
 
-def frozen_share(path):
-    """Over the frames after the first: the share of the moving, unfixed
-    grains at zero speed (a jammed grain stopped in place), the share of
-    those moving in two successive frames that stand exactly where they
-    stood, and the mean number moving."""
+def read_run(path):
+    """The run file's attributes, and over the frames after the first: the
+    share of the moving, unfixed grains at zero speed (a jammed grain stopped
+    in place), the share of those moving in two successive frames that stand
+    exactly where they stood, and the mean number moving."""
     import netCDF4
     import numpy as np
     with netCDF4.Dataset(path) as ds:
+        attrs = {k: ds.getncattr(k) for k in ds.ncattrs()}
         state = ds["state"][:].filled(0)
         vel = np.stack([ds[f"v{q}"][:].filled(0.0) for q in "xyz"], axis=-1)
         pos = np.stack([ds[q][:].filled(0.0) for q in "xyz"], axis=-1)
@@ -73,7 +74,7 @@ def frozen_share(path):
     still = moving[1:] & (np.abs(vel[1:]).sum(axis=-1) == 0.0)
     both = moving[1:] & moving[:-1]
     unmoved = both & (np.abs(pos[1:] - pos[:-1]).sum(axis=-1) == 0.0)
-    return (float(still.sum() / max(moving[1:].sum(), 1)),
+    return (attrs, float(still.sum() / max(moving[1:].sum(), 1)),
             float(unmoved.sum() / max(both.sum(), 1)), float(moving[1:].sum(axis=1).mean()))
 
 
@@ -96,10 +97,7 @@ def run_member(cond, seed, args, out_dir):
         if proc.returncode != 0:
             row = {"cond": cond, "seed": seed, "failed": proc.stderr.strip()[-400:]}
         else:
-            import netCDF4
-            with netCDF4.Dataset(nc) as ds:
-                attrs = {k: ds.getncattr(k) for k in ds.ncattrs()}
-            frozen, unmoved, n_moving = frozen_share(nc)
+            attrs, frozen, unmoved, n_moving = read_run(nc)
             row = {"cond": cond, "seed": seed, "wall_s": wall,
                    "phi_s": float(attrs["phi_s_mean"]), "tau_star": float(attrs["tau_star"]),
                    "unaccounted": float(attrs["momentum_unaccounted"]),

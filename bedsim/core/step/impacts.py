@@ -4,11 +4,10 @@ docs/engine.md, "Collisions").
 With a resting or fixed grain or the floor: rebound with restitution ``e``
 above the critical Stokes number in free flight, else the normal velocity is
 removed and the grain rolls on (a rolling grain always impacts damped).
-Between moving grains that meet inside a step: ``binary`` (momentum-conserving,
-the same law with the reduced mass on the relative approach speed; the grains
-that press on each other were given their contact impulses at the start of the
-step, :mod:`bedsim.core.step.clusters`) or ``refuse`` (the paper's rule: the
-step is reverted).
+Between moving grains: ``binary`` (momentum-conserving, the same law with the
+reduced mass on the relative approach speed; a grain that would run on into
+where the other stands waits for that grain's step, or ends its own, ``CUT``)
+or ``refuse`` (the paper's rule: the step is reverted).
 """
 
 from __future__ import annotations

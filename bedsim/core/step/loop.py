@@ -24,12 +24,7 @@ from bedsim.core.neighbours import fill
 from bedsim.core.records import World
 from bedsim.core.state import FREE, LOCKED, NONE, RESTING, STALE
 from bedsim.core.step.buffers import BUFFER_OVERFLOW, GRID_OVERFLOW, OK, scratch_for
-from bedsim.core.step.diagnostics import (
-    PHASE_GRID,
-    PHASE_MOVING,
-    PHASE_REST,
-    STAT_STEPS,
-)
+from bedsim.core.step.diagnostics import PHASE_GRID, PHASE_MOVING, PHASE_REST, STAT_STEPS
 from bedsim.core.step.forces import grain_force, local_velocity, wake_list
 from bedsim.core.step.grain import advance
 from bedsim.core.step.rest import begin_motion, evaluate_rest, rest_step
@@ -56,20 +51,18 @@ def step_grain(i, t, w):
     suspended, through the rest of it. Returns the moving grain to advance
     before ``i`` goes on (:func:`bedsim.core.step.grain.advance`) or ``NONE``."""
     stats = w.ledger.stats
-    if w.resume[i, 1] >= 0.0:
-        c0 = cycles()
-        j = advance(i, t, w.resume[i, 0], w.resume[i, 1], w)
-        stats[PHASE_MOVING] += cycles() - c0
-        return j
-    if w.grains.state[i] >= RESTING:
-        c0 = cycles()
-        starts = rest_step(i, t, w.grains, w.verdicts, w.grid, w.flow, w.prm, w.slack, w.scr,
-                           stats, w.step)
-        stats[PHASE_REST] += cycles() - c0
-        if not starts:
-            return NONE
+    t_from, h = w.resume[i, 0], w.resume[i, 1]
+    if h < 0.0:  # not suspended: the whole step
+        t_from, h = t, w.prm.dt
+        if w.grains.state[i] >= RESTING:
+            c0 = cycles()
+            starts = rest_step(i, t, w.grains, w.verdicts, w.grid, w.flow, w.prm, w.slack,
+                               w.scr, stats, w.step)
+            stats[PHASE_REST] += cycles() - c0
+            if not starts:
+                return NONE
     c0 = cycles()
-    j = advance(i, t, t, w.prm.dt, w)
+    j = advance(i, t, t_from, h, w)
     stats[PHASE_MOVING] += cycles() - c0
     return j
 
