@@ -7,6 +7,11 @@
 #   make bench  write the benchmark reports under benchmarks/
 #   make bench-dt  speed against error of the time step (benchmarks/dt.md;
 #               8 members, 2 at a time: about 35 minutes on two cores)
+#   make sweep-scale SCALES="1.0 1.2 1.4"  one run per velocity scale factor on
+#               one bed, then analyze them together; `make -j2 sweep-scale ...`
+#               runs two at a time (CASE=... picks the case, configs/demo.yaml)
+#   make fig8, make fig13  the paper's Fig. 8 (both beds) and Fig. 13 as sweeps
+#               (bedsim sweep --jobs $(JOBS), then analyze into docs/figures/)
 #   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
 #               still water, tilt tests before and after, analysis into
 #               docs/figures/paper_mixed, and the tilt test of a dynamically
@@ -21,7 +26,8 @@ OUT    ?= out
 PAPER   = $(OUT)/paper_mixed
 FIGS   ?= docs/figures/paper_mixed
 
-.PHONY: demo test test-fast lint bench bench-compile bench-dt env clean paper-figures render-deps
+.PHONY: demo test test-fast lint bench bench-compile bench-dt env clean paper-figures render-deps \
+        sweep-scale fig8 fig13
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -87,6 +93,35 @@ paper-figures: env
 	$(BEDSIM) tilt-test $(PAPER)/bed_dynamic.nc -o $(PAPER)/tilt_dynamic.nc
 	$(BEDSIM) analyze $(PAPER)/run.nc --tilt-before $(PAPER)/tilt_before.nc \
 	    --tilt-after $(PAPER)/tilt_after.nc -o $(FIGS)
+
+# A Makefile sweep over velocity scale factors: one target per run file, so
+# that `make -j N` runs N at a time; all of them start from one bed.
+SCALES ?= 1.0 1.2 1.4
+CASE   ?= configs/demo.yaml
+SCALE_OUT = $(OUT)/scale
+SCALE_RUNS = $(foreach s,$(SCALES),$(SCALE_OUT)/run_s$(s).nc)
+
+sweep-scale: $(SCALE_RUNS)
+	$(BEDSIM) analyze $(SCALE_RUNS) -o $(SCALE_OUT)/analysis
+
+$(SCALE_OUT)/bed.nc: $(CASE) | env
+	mkdir -p $(SCALE_OUT)
+	$(BEDSIM) build-bed $(CASE) -o $@ --quiet
+
+$(SCALE_OUT)/run_s%.nc: $(SCALE_OUT)/bed.nc
+	$(BEDSIM) run $(CASE) --bed $< -o $@ --set forcing.scale=$* --quiet
+
+# The paper's Fig. 8 and Fig. 13 as sweeps (configs/sweeps/), JOBS at a time
+JOBS ?= 2
+fig8: env
+	$(BEDSIM) sweep configs/sweeps/fig8_mixed.yaml --jobs $(JOBS)
+	$(BEDSIM) analyze configs/sweeps/fig8_mixed.yaml -o docs/figures/fig8_mixed
+	$(BEDSIM) sweep configs/sweeps/fig8_uniform.yaml --jobs $(JOBS)
+	$(BEDSIM) analyze configs/sweeps/fig8_uniform.yaml -o docs/figures/fig8_uniform
+
+fig13: env
+	$(BEDSIM) sweep configs/sweeps/fig13_uniform.yaml --jobs $(JOBS)
+	$(BEDSIM) analyze configs/sweeps/fig13_uniform.yaml -o docs/figures/fig13_uniform
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -30,6 +30,7 @@ from bedsim.analysis.summary import (
     load_run,
     load_tilt,
     peak_lag,
+    run_row,
 )
 from bedsim.edge.errors import InputError
 
@@ -525,3 +526,50 @@ def test_cli_analyze_bad_input_is_a_short_error(real_runs, args, words):
     assert words in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) <= 3
     assert not (folder / "bad_out").exists()
+
+
+# --------------------------------------------------------------------------
+# (d) the output folder, patterns in case files, the spin-up
+
+
+def test_analyze_again_replaces_its_own_outputs_only(hand_runs, tmp_path):
+    files, _values, _tilts, _angles = hand_runs
+    out = tmp_path / "again"
+    first = analyze([files["A"], files["B"]], out)
+    assert (out / "fig07_flux_B.png") in first.figures
+    (out / "my_notes.txt").write_text("the user's own file")
+    second = analyze([files["A"]], out)
+    assert (out / "fig07_flux_A.png").exists()
+    assert not (out / "fig07_flux_B.png").exists()  # stale: B is no longer analysed
+    assert (out / "my_notes.txt").read_text() == "the user's own file"
+    assert set(p.name for p in out.glob("*.png")) == set(p.name for p in second.figures)
+
+
+def test_analyze_case_file_expands_patterns(hand_runs, tmp_path):
+    files, _values, _tilts, _angles = hand_runs
+    case = tmp_path / "an.yaml"
+    case.write_text("analyze:\n  runs: [run_*.nc]\n")
+    res = _bedsim("analyze", case, "-o", tmp_path / "globbed", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    rows = _read_csv(tmp_path / "globbed" / "summary.csv")
+    assert [r["name"] for r in rows] == ["A", "B", "C"]  # sorted file names
+    case.write_text("analyze:\n  runs: [nothing_*.nc]\n")
+    res = _bedsim("analyze", case, "-o", tmp_path / "none", cwd=tmp_path)
+    assert res.returncode == 2
+    assert "analyze.runs[0]" in res.stderr and "nothing_*.nc" in res.stderr
+
+
+def test_spin_up_override_leaves_out_the_start(hand_runs, tmp_path):
+    files, _values, _tilts, _angles = hand_runs
+    run = load_run(files["A"])
+    cut = float(run.flux_time[len(run.flux_time) // 2])
+    row = run_row(run, spin_up=cut)
+    assert row["spin_up_s"] == cut
+    begins = np.r_[run.time[0], run.flux_time[:-1]]  # each bin's start [s]
+    keep = begins >= run.time[0] + cut - 1e-9
+    np.testing.assert_allclose(row["phi_s_mean"], run.phi_s[keep].mean(), rtol=1e-12)
+    assert not np.isclose(row["phi_s_mean"], run_row(run)["phi_s_mean"], rtol=1e-6)
+    res = _bedsim("analyze", files["A"], "-o", tmp_path / "sp", "--spin-up", str(cut),
+                  cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert float(_read_csv(tmp_path / "sp" / "summary.csv")[0]["spin_up_s"]) == cut

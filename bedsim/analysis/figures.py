@@ -116,7 +116,9 @@ def _log_limits(values):
 def phi_tau_figure(path, points, tau_c, mpm) -> Path:
     """fig08: phi_s against tau* on a log phi axis.
 
-    ``points``: (label, tau* [1], phi_s_mean [1]) per run; ``mpm``: the
+    ``points``: (label, tau* [1], phi_s_mean [1]) per run, or (label,
+    tau*, phi_s, standard error of phi_s) per ensemble, drawn with
+    error bars of one standard error; ``mpm``: the
     (tau*, phi) arrays of the flume runs. Runs with phi_s <= 0 (no net
     transport) cannot sit on a log axis: they are drawn as open downward
     triangles on the lower axis limit and say so in the legend. Runs with
@@ -124,7 +126,7 @@ def phi_tau_figure(path, points, tau_c, mpm) -> Path:
     """
     mpm_tau, mpm_phi = mpm
     fig, ax = _figure(7.5, 5.5)
-    taus = [tau for _l, tau, _p in points if np.isfinite(tau)]
+    taus = [p[1] for p in points if np.isfinite(p[1])]
     tau_max = max([0.3] + [1.15 * t for t in taus])
     grid = np.linspace(0.0, tau_max, 600)
     curves = (
@@ -134,18 +136,21 @@ def phi_tau_figure(path, points, tau_c, mpm) -> Path:
          rf"Meyer-Peter & Müller (1948): 8 ({TAU} - 0.047)$^{{1.5}}$", "--"),
         (laws.wong_parker(grid), rf"Wong & Parker (2006): 3.97 ({TAU} - 0.0495)$^{{1.5}}$", ":"),
     )
-    lo, hi = _log_limits(list(mpm_phi) + [p for _l, _t, p in points] + [c[0][-1] for c in curves])
+    lo, hi = _log_limits(list(mpm_phi) + [p[2] for p in points] + [c[0][-1] for c in curves])
     ax.scatter(mpm_tau, mpm_phi, s=14, color="0.6", alpha=0.8, zorder=1,
                label=f"Meyer-Peter & Müller (1948) flume runs (n = {len(mpm_tau)}, Recking 2010)")
     for phi, label, style in curves:
         ax.plot(grid, np.where(phi >= lo, phi, np.nan), "k", ls=style, lw=1.3, label=label,
                 zorder=2)
-    for i, (label, tau, phi) in enumerate(points):
+    for i, (label, tau, phi, *se) in enumerate(points):
         if not (np.isfinite(tau) and np.isfinite(phi)):
             continue
         if phi > 0:
-            ax.plot(tau, phi, ls="none", marker=_MARKERS[i % len(_MARKERS)], ms=9, color=_colour(i),
-                    mec="k", label=f"{label} (bedsim)", zorder=3)
+            err = se[0] if se and np.isfinite(se[0]) else None
+            ax.errorbar(tau, phi, yerr=None if err is None else [[min(err, 0.999 * phi)], [err]],
+                        ls="none", marker=_MARKERS[i % len(_MARKERS)], ms=9, color=_colour(i),
+                        mec="k", capsize=3, zorder=3,
+                        label=f"{label} (bedsim)" + ("" if err is None else ", ± 1 s.e."))
         else:
             ax.plot(tau, lo, ls="none", marker="v", ms=10, mfc="none", mew=2, color=_colour(i),
                     clip_on=False,
@@ -234,14 +239,20 @@ def hiding_pocket_figure(path, run_label, tilt_label, angle, hiding, d_ratio) ->
 
 def amplitude_figure(path, points) -> Path:
     """fig13: phi_s_mean against the amplitude of a sinusoidal forcing as a
-    fraction of its mean; ``points``: (label, amplitude, phi_s_mean)."""
+    fraction of its mean; ``points``: (label, amplitude, phi_s_mean), or
+    with a fourth entry, the standard error of an ensemble's mean (error
+    bars of one standard error)."""
     fig, ax = _figure()
     pts = sorted(points, key=lambda p: p[1])
     amps = np.array([p[1] for p in pts])
     phis = np.array([p[2] for p in pts])
-    ax.plot(amps, phis, "-o", color="C0", mec="k", ms=8,
-            label="bedsim runs, forcing.kind: sinusoid")
-    for label, amp, phi in pts:
+    errs = np.array([p[3] if len(p) > 3 else np.nan for p in pts])
+    ensembles = bool(np.isfinite(errs).any())
+    ax.errorbar(amps, phis, yerr=np.where(np.isfinite(errs), errs, 0.0) if ensembles else None,
+                fmt="-o", color="C0", mec="k", ms=8, capsize=3,
+                label="bedsim runs, forcing.kind: sinusoid"
+                + (" (ensemble means ± 1 s.e.)" if ensembles else ""))
+    for label, amp, phi, *_se in pts:
         ax.annotate(label, (amp, phi), textcoords="offset points", xytext=(6, 6), fontsize="small")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.margins(0.15)  # room for the annotations

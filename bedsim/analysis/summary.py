@@ -130,6 +130,7 @@ class RunData:
     tau_star: float
     forcing: dict
     spin_up: float = 0.0
+    config: dict | None = None  # the stored case (parsed YAML)
 
 
 @dataclass(frozen=True)
@@ -229,7 +230,8 @@ def load_run(path, allow_partial=False, notes=None) -> RunData:
         flux=_array(ds, "flux"), phi_s=_array(ds, "phi_s"),
         d50=_float_attr(ds, name, "d50"), tau_star=_float_attr(ds, name, "tau_star"),
         forcing=dict(case.get("forcing") or {}),
-        spin_up=_float_attr(ds, name, "spin_up") if "spin_up" in ds.attrs else 0.0)
+        spin_up=_float_attr(ds, name, "spin_up") if "spin_up" in ds.attrs else 0.0,
+        config=case)
 
 
 def load_tilt(path) -> TiltData:
@@ -433,16 +435,18 @@ def run_lag(run: RunData) -> float:
     return peak_lag(centres, run.flux, run.time, run.u_forcing, max_lag=max_lag)
 
 
-def run_row(run: RunData) -> dict:
+def run_row(run: RunData, spin_up: float | None = None) -> dict:
     """One row of the summary table (keys :data:`COLUMNS`, plain Python
-    numbers; NaN where undefined)."""
+    numbers; NaN where undefined). The means leave out the run's own
+    ``spin_up`` unless ``spin_up`` [s] is given."""
     kind, amplitude, _period = _forcing_numbers(run.forcing)
+    spin_up = run.spin_up if spin_up is None else float(spin_up)
     free = ~run.fixed
     n_free = int(np.count_nonzero(free))
     moving = (run.state <= _MOVING_MAX_STATE) & free[None, :]
     n_moving = finite_mean(moving.sum(axis=1))
     u = _finite(run.u_forcing)
-    window = after_spin_up(run.flux_time, run.time[0], run.spin_up)
+    window = after_spin_up(run.flux_time, run.time[0], spin_up)
     return {
         "name": run.name,
         "file": shown_path(run.file),
@@ -456,7 +460,7 @@ def run_row(run: RunData) -> dict:
         "n_fixed": int(run.diameter.size - n_free),
         "duration_s": float(run.time[-1] - run.time[0]),
         "n_flux_bins": int(run.flux.size),
-        "spin_up_s": run.spin_up,
+        "spin_up_s": spin_up,
         "q_mean_m2_s": finite_mean(run.flux[window]),
         "phi_s_mean": finite_mean(run.phi_s[window]),
         "n_moving_mean": n_moving,
@@ -466,15 +470,15 @@ def run_row(run: RunData) -> dict:
     }
 
 
-def write_summary(rows, path) -> Path:
-    """Write the rows as CSV (columns :data:`COLUMNS`; floats at full
-    precision, NaN as ``nan``)."""
+def write_summary(rows, path, columns=COLUMNS) -> Path:
+    """Write the rows as CSV (``columns``, :data:`COLUMNS` by default;
+    floats at full precision, NaN as ``nan``)."""
     path = Path(path)
     with path.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
+        writer = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="ignore")
         writer.writeheader()
         for row in rows:
-            writer.writerow({k: row.get(k, "") for k in COLUMNS})
+            writer.writerow({k: row.get(k, "") for k in columns})
     return path
 
 
@@ -567,18 +571,24 @@ def _output_dir(outdir) -> Path:
     return out
 
 
-def _run_figures(figs, out, runs, rows, labels, slugs, tau_c, bin_width, written, notes):
+def _run_figures(figs, out, runs, rows, labels, slugs, tau_c, bin_width, written, notes,
+                 points=None):
+    """fig07 per run, fig08, fig10 and fig13; ``points`` are fig08's and
+    fig13's (label, row) pairs, by default one per run."""
     from bedsim.analysis.transport_laws import load_mpm_1948
 
     for run, row, label, slug in zip(runs, rows, labels, slugs):
         written.append(figs.flux_figure(
             out / f"fig07_flux_{slug}.png", label, flux_bin_edges(run.flux_time, run.time[0]),
             run.flux, run.time, run.u_forcing, row["lag_s"]))
-    points = [(label, row["tau_star"], row["phi_s_mean"]) for label, row in zip(labels, rows)]
-    for label, _tau, phi in points:
+    if points is None:
+        points = list(zip(labels, rows))
+    fig08 = [(label, row["tau_star"], row["phi_s_mean"], row.get("phi_s_mean_se", math.nan))
+             for label, row in points]
+    for label, _tau, phi, _se in fig08:
         if not np.isfinite(phi):
             notes.append(f"fig08: {label} has no flux bins, not plotted")
-    written.append(figs.phi_tau_figure(out / "fig08_phi_tau.png", points, tau_c, load_mpm_1948()))
+    written.append(figs.phi_tau_figure(out / "fig08_phi_tau.png", fig08, tau_c, load_mpm_1948()))
     series = []
     for run, label in zip(runs, labels):
         free = ~run.fixed
@@ -586,13 +596,14 @@ def _run_figures(figs, out, runs, rows, labels, slugs, tau_c, bin_width, written
         series.append((label, d_ratio, run.hiding[free],
                        binned_quartiles(d_ratio, run.hiding[free], bin_width)))
     written.append(figs.hiding_figure(out / "fig10_hiding.png", series, bin_width))
-    _amplitude_figure(figs, out, rows, labels, written, notes)
+    _amplitude_figure(figs, out, points, written, notes)
 
 
-def _amplitude_figure(figs, out, rows, labels, written, notes):
-    points = [(label, row["amplitude"], row["phi_s_mean"]) for label, row in zip(labels, rows)
+def _amplitude_figure(figs, out, pairs, written, notes):
+    points = [(label, row["amplitude"], row["phi_s_mean"], row.get("phi_s_mean_se", math.nan))
+              for label, row in pairs
               if row["forcing_kind"] == "sinusoid" and np.isfinite(row["amplitude"])]
-    if len({amp for _l, amp, _p in points}) < 2:
+    if len({p[1] for p in points}) < 2:
         notes.append("fig13 not written: it needs two sinusoid runs of different forcing.amplitude")
         return
     written.append(figs.amplitude_figure(out / "fig13_amplitude.png", points))
@@ -620,7 +631,7 @@ def _tilt_figures(figs, out, runs, labels, tilts, bin_width, written, notes):
 
 
 def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_width=0.5,
-            allow_partial=False):
+            allow_partial=False, spin_up=None, sweep=None):
     """Summarise run files in a table and figures.
 
     Parameters
@@ -640,6 +651,16 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     allow_partial : bool
         Take run files of runs stopped before their end (a note says so);
         by default they are an error.
+    spin_up : float, optional
+        Start of each run [s] left out of its means, instead of the run's
+        own ``flux.spin_up``.
+    sweep : (manifest path, swept keys), optional
+        Analyse the members of a sweep (:mod:`bedsim.analysis.sweep`)
+        instead of ``runs``: ``summary.csv`` gains the member, the swept
+        keys, the seed and the time step; ensembles over seeds are reduced
+        in ``ensemble.csv`` and drawn in fig08 and fig13 with error bars of
+        one standard error; ``summary.nc`` holds the table along a
+        ``member`` dimension.
 
     Returns
     -------
@@ -661,41 +682,108 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     - ``fig13_amplitude.png``, when two or more sinusoid runs differ in
       ``forcing.amplitude``: phi_s_mean against the amplitude.
 
+    The files a previous analyze wrote in ``outdir`` (listed in its
+    ``analysis.yaml``) are removed first, so that no stale figure remains;
+    nothing else there is touched.
+
     Raises
     ------
     bedsim.errors.InputError
         A file is missing, unreadable or not of its kind; nothing to
         analyse; a bad option.
     """
+    from bedsim.analysis import sweep as sweeps
+
     if isinstance(runs, (str, Path)):
         runs = [runs]
     runs = list(runs)
     tau_c = _option(tau_c, "tau_c", positive=False)
     bin_width = _option(bin_width, "bin_width", positive=True)
+    if spin_up is not None:
+        spin_up = _option(spin_up, "spin_up", positive=False)
+    partial_notes = []
+    members = None
+    if sweep is not None:
+        manifest, keys = sweep
+        found = sweeps.member_files(manifest, partial_notes)
+        members = [m for m, _p in found]
+        runs = [str(p) for _m, p in found]
     tilts = [(which, path) for which, path in (("before", tilt_before), ("after", tilt_after))
              if path is not None]
     if not runs and not tilts:
         raise InputError(None, "runs", "no run or tilt file to analyse")
-    partial_notes = []
     run_data = [load_run(p, allow_partial, partial_notes) for p in runs]
     tilt_data = [(which, load_tilt(p)) for which, p in tilts]
     out = _output_dir(outdir)
+    remove_earlier_outputs(out)
 
     from bedsim.analysis import figures as figs  # matplotlib only when figures are drawn
 
-    rows = [run_row(r) for r in run_data]
+    rows = [run_row(r, spin_up) for r in run_data]
     labels, slugs = _labels(run_data)
     written, notes = [], partial_notes
+    table_columns, points = COLUMNS, None
+    if members is not None:
+        for row, member, run in zip(rows, members, run_data):
+            row.update(sweeps.member_columns(member, run.config, keys))
+        table_columns = (*sweeps.columns(keys), *COLUMNS)
+        ensembles = sweeps.reduce_ensembles(rows, keys)
+        for e, first in zip(ensembles, _first_of_each(rows, keys)):
+            e["forcing_kind"], e["amplitude"] = first["forcing_kind"], first["amplitude"]
+        points = [(sweeps.ensemble_label(e, keys), e) for e in ensembles]
+        written.append(write_summary(ensembles, out / sweeps.ENSEMBLE_FILE,
+                                     sweeps.ensemble_columns(keys)))
+        dataset = sweeps.sweep_dataset(rows, keys, table_columns)
+        dataset.to_netcdf(out / sweeps.DATASET_FILE)
+        written.append(out / sweeps.DATASET_FILE)
     if run_data:
-        _run_figures(figs, out, run_data, rows, labels, slugs, tau_c, bin_width, written, notes)
+        _run_figures(figs, out, run_data, rows, labels, slugs, tau_c, bin_width, written, notes,
+                     points)
     if tilt_data:
         _tilt_figures(figs, out, run_data, labels, tilt_data, bin_width, written, notes)
     else:
         notes.append("fig11, fig12 not written: no tilt file given")
-    csv_path = write_summary(rows, out / SUMMARY_FILE)
-    write_provenance(out / PROVENANCE_FILE, runs, tilts,
-                     {"tau_c": tau_c, "bin_width": bin_width}, [csv_path, *written])
-    return Summary(rows, csv=csv_path, figures=written, notes=notes)
+    csv_path = write_summary(rows, out / SUMMARY_FILE, table_columns)
+    options = {"tau_c": tau_c, "bin_width": bin_width}
+    if spin_up is not None:
+        options["spin_up"] = spin_up
+    write_provenance(out / PROVENANCE_FILE, runs, tilts, options, [csv_path, *written])
+    figures = [p for p in written if Path(p).suffix == ".png"]
+    return Summary(rows, csv=csv_path, figures=figures, notes=notes)
+
+
+def _first_of_each(rows, keys):
+    """The first row of each distinct combination of swept values, in the
+    order :func:`bedsim.analysis.sweep.reduce_ensembles` gives them."""
+    seen = {}
+    for row in rows:
+        seen.setdefault(tuple(str(row.get(k)) for k in keys), row)
+    return list(seen.values())
+
+
+def remove_earlier_outputs(out: Path) -> list[Path]:
+    """Remove the files an earlier ``bedsim analyze`` wrote in ``out``, as
+    its ``analysis.yaml`` lists them (plain names in ``out`` only); returns
+    those removed. Files it did not write stay."""
+    record = out / PROVENANCE_FILE
+    if not record.exists():
+        return []
+    try:
+        earlier = yaml.safe_load(record.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        return []
+    if not isinstance(earlier, dict) or not str(earlier.get("made_by", "")).startswith("bedsim"):
+        return []
+    removed = []
+    for name in earlier.get("outputs") or []:
+        name = str(name)
+        if name != Path(name).name or name in ("", ".", ".."):
+            continue
+        path = out / name
+        if path.is_file():
+            path.unlink()
+            removed.append(path)
+    return removed
 
 
 def shown_path(path) -> str:

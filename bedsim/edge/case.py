@@ -343,7 +343,8 @@ TOOL_SCHEMAS: dict[str, tuple[Key, ...]] = {
     ),
     "analyze": (
         Key("analyze.runs", "paths", None, "-",
-            "analyze: run files (required in an analyze case file)."),
+            "analyze: run files (required in an analyze case file); a name with `*`, `?` or "
+            "`[` is a pattern (glob), expanded in sorted order, and must match a file."),
         Key("analyze.tilt_before", "path", None, "-",
             "analyze: tilt file of the bed before the flow."),
         Key("analyze.tilt_after", "path", None, "-",
@@ -351,6 +352,9 @@ TOOL_SCHEMAS: dict[str, tuple[Key, ...]] = {
         Key("analyze.tau_c", "float", 0.06, "-",
             "analyze: critical Shields stress of the Fernandez-Luque & van Beek curve.", gt=0),
         Key("analyze.bin_width", "float", 0.5, "-", "analyze: width of the D/D50 bins.", gt=0),
+        Key("analyze.spin_up", "float", None, "s",
+            "analyze: start of each run left out of its means (default: the run's own "
+            "`flux.spin_up`).", ge=0),
     ),
     "export": (
         Key("export.input", "path", None, "-",
@@ -633,7 +637,13 @@ def _coerce(k: Key, v: Any, path: str, ctx: _Ctx) -> Any:
         if not v:
             raise ctx.error(path, "must name at least one file, got an empty list")
         one = dataclasses.replace(k, type="path")
-        return tuple(_coerce(one, item, f"{path}[{i}]", ctx) for i, item in enumerate(v))
+        out = []
+        for i, item in enumerate(v):
+            if isinstance(item, str) and any(c in item for c in "*?["):
+                out.extend(_glob(item, f"{path}[{i}]", ctx))
+            else:
+                out.append(_coerce(one, item, f"{path}[{i}]", ctx))
+        return tuple(out)
     if t in ("str", "choice", "path"):
         if not isinstance(v, str):
             raise ctx.error(path, f"must be text (quote it), got {_show(v)}")
@@ -648,6 +658,20 @@ def _coerce(k: Key, v: Any, path: str, ctx: _Ctx) -> Any:
             v = _resolve_path(v, path, ctx)
         return v
     raise AssertionError(f"unknown key type {t!r}")  # pragma: no cover
+
+
+def _glob(pattern: str, path: str, ctx: _Ctx) -> list[str]:
+    """The files a pattern of a ``paths`` key matches, sorted (relative to
+    the case file's folder, like a plain name); none is an error."""
+    import glob
+
+    p = os.path.expanduser(pattern)
+    if not os.path.isabs(p):
+        p = os.path.join(os.getcwd() if ctx.file_for(path) == SET else ctx.base_dir, p)
+    found = sorted(os.path.normpath(f) for f in glob.glob(p) if os.path.isfile(f))
+    if not found and ctx.check_files:
+        raise ctx.error(path, f"no file matches the pattern {_show(pattern)}")
+    return found
 
 
 def _check_range(k: Key, v: float, path: str, ctx: _Ctx) -> None:

@@ -324,24 +324,33 @@ def tilt_cmd(input_file, output, frame, method, step_deg, sets, allow_partial, q
 @click.option("--tau-c", type=float, default=None,
               help="Critical Shields stress of the Fernandez-Luque & van Beek curve (0.06).")
 @click.option("--bin-width", type=float, default=None, help="Width of the D/D50 bins (0.5).")
+@click.option("--spin-up", type=float, default=None,
+              help="Start of each run left out of its means [s] (default: the run's own).")
 @_set_option
 @_partial_option
 @_quiet_option
-def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets, allow_partial,
-                quiet):
+def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, spin_up, sets,
+                allow_partial, quiet):
     """Summary table (printed and summary.csv) and the paper's figures
-    from run and tilt files."""
+    from run and tilt files, or from the members of a sweep (SWEEP.yaml)."""
     try:
-        opts = _tool_options("analyze", list(inputs), "runs",
-                             _option_sets("analyze", tilt_before=tilt_before,
-                                          tilt_after=tilt_after, tau_c=tau_c,
-                                          bin_width=bin_width), sets)
+        given = _option_sets("analyze", tilt_before=tilt_before, tilt_after=tilt_after,
+                             tau_c=tau_c, bin_width=bin_width, spin_up=spin_up)
+        sweep = _sweep_of(inputs, sets)
+        if sweep is not None:
+            from bedsim.edge.case import tool_options
+
+            opts = tool_options("analyze", {"analyze": {}}, source="command line", sets=given)
+            runs, swept = [], (sweep.manifest, sweep.keys)
+        else:
+            opts = _tool_options("analyze", list(inputs), "runs", given, sets)
+            runs, swept = list(opts.runs), None
         out = _output_folder(output)
         from bedsim.analysis.summary import analyze, format_table
 
-        summary = analyze(list(opts.runs), out, tilt_before=opts.tilt_before,
+        summary = analyze(runs, out, tilt_before=opts.tilt_before,
                           tilt_after=opts.tilt_after, tau_c=opts.tau_c, bin_width=opts.bin_width,
-                          allow_partial=allow_partial)
+                          allow_partial=allow_partial, spin_up=opts.spin_up, sweep=swept)
     except InputError as err:
         _fail(err)
     click.echo(format_table(summary))
@@ -350,6 +359,20 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, sets,
                    err=True)
         for note in summary.notes:
             click.echo(f"note: {note}", err=True)
+
+
+def _sweep_of(inputs, sets):
+    """The sweep, when the one input is a sweep file; else None."""
+    from bedsim.edge.case import parse_yaml, read_case_text
+    from bedsim.edge.sweep import is_sweep_file, sweep_from_dict
+    from bedsim.io.netcdf import is_netcdf
+
+    if len(inputs) != 1 or is_netcdf(inputs[0]):
+        return None
+    raw = parse_yaml(read_case_text(inputs[0]), inputs[0])
+    if not is_sweep_file(raw):
+        return None
+    return sweep_from_dict(raw, inputs[0], sets)
 
 
 @main.command("export")
@@ -426,6 +449,107 @@ def render_cmd(input_file, output, frames, times, event, window, color, view, si
     if not quiet:
         files = summary["files"]
         click.echo(f"{out}: {_count(len(files), 'file')} ({files[-1].name})", err=True)
+
+
+TASK_INDEX_VARIABLES = ("SLURM_ARRAY_TASK_ID", "PBS_ARRAY_INDEX")
+
+
+def _task_index(given, count, run_all):
+    """The one member to run: ``--task-index``, else (unless ``--jobs`` or
+    ``--scheduler`` asked for all) the job array's index variable; None for
+    every member."""
+    option = "--task-index"
+    if given is None and not run_all:
+        for var in TASK_INDEX_VARIABLES:
+            text = os.environ.get(var, "").strip()
+            if text:
+                if not text.isdigit():
+                    raise InputError(f"${var}", None, f"must be a whole number, got {text!r}")
+                given, option = int(text), f"${var}"
+                break
+    if given is not None and not 0 <= given < count:
+        raise InputError(option, None, f"must be in [0, {count - 1}] (the sweep has "
+                         f"{_count(count, 'member')}), got {given}")
+    return given
+
+
+@main.command("sweep")
+@click.argument("sweep_file", metavar="SWEEP.yaml", type=click.Path(dir_okay=False))
+@click.option("--list", "list_only", is_flag=True,
+              help="Print the members (index, overrides, seed, file, state) and stop.")
+@click.option("--task-index", type=int, default=None, metavar="I",
+              help="Run member I only (default: $SLURM_ARRAY_TASK_ID, then $PBS_ARRAY_INDEX).")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Run all members, N at a time as local processes.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Run the members on this Dask scheduler ('local': a LocalCluster of "
+                   "--jobs workers).")
+@click.option("--prepare", is_flag=True,
+              help="Build the shared bed(s) and the manifest only (before a job array).")
+@_set_option
+@_quiet_option
+def sweep_cmd(sweep_file, list_only, task_index, jobs, scheduler, prepare, sets, quiet):
+    """Run the members of a parameter sweep (docs/sweeps.md): all of them,
+    or one job-array task's."""
+    from bedsim.edge.sweep import load_sweep
+
+    try:
+        sweep = load_sweep(sweep_file, sets)
+        run_all = jobs is not None or scheduler is not None
+        if list_only or prepare:
+            index = task_index
+        else:
+            index = _task_index(task_index, len(sweep.members), run_all)
+        folder = sweep.output
+        if folder.exists() and not folder.is_dir():
+            raise InputError(sweep_file, "output", f"'{folder}' exists and is not a folder")
+    except InputError as err:
+        _fail(err)
+    from bedsim.commands import sweep as runner
+
+    note = (lambda _m: None) if quiet else _note
+    if list_only:
+        rows = []
+        for m in sweep.members:
+            state, _why = runner.member_state(runner.paths(folder, m.stem)[0], m.case.to_yaml())
+            rows.append({"member": m.index, "overrides": m.overrides_text(), "seed": m.seed,
+                         "file": f"{m.stem}.nc", "state": state})
+        click.echo(_table(rows, ("member", "overrides", "seed", "file", "state")))
+        return
+    if prepare:
+        try:
+            runner.prepare(sweep, note)
+        except RuntimeError as err:
+            click.echo(f"bedsim: sweep: {err}", err=True)
+            sys.exit(1)
+        runner.update_manifest(sweep)
+        if not quiet:
+            click.echo(f"{sweep.manifest}: {_count(len(sweep.members), 'member')}", err=True)
+        return
+    indices = [index] if index is not None else list(range(len(sweep.members)))
+    results = runner.run_members(sweep, indices, jobs=jobs or 1, scheduler=scheduler, note=note)
+    click.echo(_table([{"member": r.index, "overrides": r.overrides, "status": r.status,
+                        "wall_s": f"{r.wall_s:.1f}" if r.wall_s else "", "file": r.file,
+                        "detail": r.detail} for r in results],
+                      ("member", "overrides", "status", "wall_s", "file", "detail")))
+    failed = [r for r in results if not r.ok]
+    if failed:
+        click.echo(f"bedsim: sweep: {_count(len(failed), 'member')} of {len(results)} did not "
+                   f"finish: {', '.join(str(r.index) for r in failed)}", err=True)
+        stopped = {r.status for r in failed} == {"stopped"} and len(results) == 1
+        sys.exit(75 if stopped else 1)
+    if not quiet:
+        click.echo(f"{sweep.manifest}: {_count(len(results), 'member')} complete", err=True)
+
+
+def _table(rows, columns) -> str:
+    """A plain fixed-width table for the terminal."""
+    cells = [[str(r.get(c, "")) for c in columns] for r in rows]
+    widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(columns)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths)).rstrip(),
+             "  ".join("-" * w for w in widths)]
+    lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths)).rstrip() for row in cells]
+    return "\n".join(lines)
 
 
 def _count(n: int, noun: str) -> str:

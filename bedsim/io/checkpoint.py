@@ -139,6 +139,15 @@ def read_state(target):
     return arrays, int(head["chunks"]), head["meta"], attrs, (hiding if hiding.size else None)
 
 
+def stored_config(target) -> str | None:
+    """The case (YAML) the checkpoint of ``target`` was written for, or
+    None if there is no checkpoint (only the small header is read)."""
+    if not has_state(target):
+        return None
+    with np.load(folder(target) / STATE) as z:
+        return json.loads(str(z["head"]))["meta"].get("config")
+
+
 def drop_chunks_from(target, index: int) -> None:
     """Frame files of flushes after the checkpoint (their frames come again)."""
     for path in folder(target).glob("frames_*.npz"):
