@@ -4,7 +4,8 @@
 #   make test-fast  the suite less the tests marked slow (under a minute on a
 #               warm kernel cache)
 #   make lint   ruff over bedsim, tests and scripts (configured in pyproject.toml)
-#   make bench  write the benchmark reports under benchmarks/
+#   make bench  write the benchmark reports under benchmarks/ (among them the
+#               size of run files against output.compression: output_size.md)
 #   make bench-dt  speed against error of the time step (benchmarks/dt.md;
 #               8 members, 2 at a time: about 35 minutes on two cores)
 #   make sweep-scale SCALES="1.0 1.2 1.4"  one run per velocity scale factor on
@@ -67,6 +68,7 @@ bench: env
 	$(PY) scripts/bench_build.py --out benchmarks/build_bed.md
 	$(PY) scripts/bench_run.py --out benchmarks/run.md
 	$(PY) scripts/compare_bed_methods.py --out benchmarks/bed_methods.md
+	$(PY) scripts/bench_output_size.py --out benchmarks/output_size.md
 
 # Compile and warm run time beside an older checkout: make bench-compile OLD=../old
 bench-compile: env

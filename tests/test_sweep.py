@@ -467,3 +467,46 @@ def test_shipped_sweep_files_are_valid():
         sweep = load_sweep(path)
         assert len(sweep.members) >= 20, path
         assert len({m.stem for m in sweep.members}) == len(sweep.members)
+
+
+@pytest.mark.slow
+def test_an_unreachable_scheduler_is_a_short_error(tmp_path):
+    (tmp_path / "base.yaml").write_text(BASE)
+    write(tmp_path, "s.yaml", "base: base.yaml\naxes: {forcing.scale: [1.0]}\nbed: per-member\n")
+    res = bedsim("sweep", tmp_path / "s.yaml", "--scheduler", "tcp://127.0.0.1:9",
+                 env=clean_env())
+    assert res.returncode == 2, res.stderr
+    assert "--scheduler" in res.stderr and "cannot reach" in res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) <= 3
+    assert not list((tmp_path / "s").glob("*.nc"))
+
+
+def test_the_shipped_series_case_reads_its_series():
+    from pathlib import Path
+
+    from bedsim.commands.run import load_forcing
+    from bedsim.edge.case import load_case
+
+    case = load_case(Path(__file__).resolve().parents[1] / "configs" /
+                     "paper_uniform_series.yaml")
+    forcing = load_forcing(case)
+    # it covers the run and the advection across the box, at 2 ms
+    assert forcing.kind == "series" and forcing.dt == pytest.approx(2e-3)
+    assert (len(forcing.u) - 1) * forcing.dt >= case.time.duration + forcing.lag
+    assert 1.1 < forcing.u_bar < 1.3 and np.isfinite(forcing.u).all()
+
+
+def test_a_path_axis_names_the_member_as_the_sweep_file_gives_it(tmp_path):
+    stems, files = [], []
+    for where in ("a", "b"):
+        folder = tmp_path / where
+        folder.mkdir()
+        (folder / "base.yaml").write_text(BASE.replace(
+            "forcing: {kind: synthetic, mean: 0.6}", "forcing: {kind: series, file: u.csv}"))
+        (folder / "u.csv").write_text("t,u\n0,0.5\n1,0.5\n")
+        path = write(folder, "s.yaml", "base: base.yaml\naxes: {forcing.file: [u.csv]}\n")
+        sweep = sweep_from_dict(yaml.safe_load(path.read_text()), str(path))
+        stems.append(sweep.members[0].stem)
+        files.append(sweep.members[0].case.forcing.file)
+    assert stems[0] == stems[1]  # the same name in either folder
+    assert files == [str(tmp_path / "a" / "u.csv"), str(tmp_path / "b" / "u.csv")]

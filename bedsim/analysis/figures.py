@@ -113,7 +113,7 @@ def _log_limits(values):
             10.0 ** math.ceil(math.log10(pos.max() * 1.5)))
 
 
-def phi_tau_figure(path, points, tau_c, mpm) -> Path:
+def phi_tau_figure(path, points, tau_c, mpm, title=None) -> Path:
     """fig08: phi_s against tau* on a log phi axis.
 
     ``points``: (label, tau* [1], phi_s_mean [1]) per run, or (label,
@@ -161,7 +161,8 @@ def phi_tau_figure(path, points, tau_c, mpm) -> Path:
     ax.set_xlim(0.0, tau_max)
     ax.set_xlabel(f"Shields stress {TAU} [-] (Eq. 53)")
     ax.set_ylabel(f"dimensionless transport rate {PHI} [-] (Eq. 52)")
-    ax.set_title(f"Transport rate against Shields stress: {names_title(p[0] for p in points)}")
+    ax.set_title("Transport rate against Shields stress"
+                 + (f"\n{title}" if title else ": " + names_title(p[0] for p in points)))
     ax.legend(loc="lower right", fontsize="x-small", framealpha=0.9)
     return _save(fig, path)
 
@@ -237,7 +238,7 @@ def hiding_pocket_figure(path, run_label, tilt_label, angle, hiding, d_ratio) ->
     return _save(fig, path)
 
 
-def amplitude_figure(path, points) -> Path:
+def amplitude_figure(path, points, title=None) -> Path:
     """fig13: phi_s_mean against the amplitude of a sinusoidal forcing as a
     fraction of its mean; ``points``: (label, amplitude, phi_s_mean), or
     with a fourth entry, the standard error of an ensemble's mean (error
@@ -252,12 +253,13 @@ def amplitude_figure(path, points) -> Path:
                 fmt="-o", color="C0", mec="k", ms=8, capsize=3,
                 label="bedsim runs, forcing.kind: sinusoid"
                 + (" (ensemble means ± 1 s.e.)" if ensembles else ""))
-    for label, amp, phi, *_se in pts:
+    for label, amp, phi, *_se in ([] if ensembles else pts):  # an ensemble's label is its x
         ax.annotate(label, (amp, phi), textcoords="offset points", xytext=(6, 6), fontsize="small")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.margins(0.15)  # room for the annotations
     ax.set_xlabel("forcing amplitude / mean forcing velocity [-] (forcing.amplitude)")
     ax.set_ylabel(f"mean transport rate {PHI} [-] (Eq. 52)")
-    ax.set_title(f"Mean transport against forcing amplitude: {names_title(p[0] for p in pts)}")
+    ax.set_title("Mean transport against forcing amplitude"
+                 + (f"\n{title}" if title else ": " + names_title(p[0] for p in pts)))
     ax.legend(fontsize="small", framealpha=0.85)
     return _save(fig, path)

@@ -572,11 +572,16 @@ def _output_dir(outdir) -> Path:
 
 
 def _run_figures(figs, out, runs, rows, labels, slugs, tau_c, bin_width, written, notes,
-                 points=None):
+                 points=None, title=None, shown=None):
     """fig07 per run, fig08, fig10 and fig13; ``points`` are fig08's and
-    fig13's (label, row) pairs, by default one per run."""
+    fig13's (label, row) pairs, by default one per run, and ``title`` their
+    title; ``shown`` the indices of the runs fig07 and fig10 draw (all by
+    default)."""
     from bedsim.analysis.transport_laws import load_mpm_1948
 
+    if shown is not None:
+        runs, rows, labels, slugs = ([seq[i] for i in shown] for seq in (runs, rows, labels,
+                                                                          slugs))
     for run, row, label, slug in zip(runs, rows, labels, slugs):
         written.append(figs.flux_figure(
             out / f"fig07_flux_{slug}.png", label, flux_bin_edges(run.flux_time, run.time[0]),
@@ -588,7 +593,8 @@ def _run_figures(figs, out, runs, rows, labels, slugs, tau_c, bin_width, written
     for label, _tau, phi, _se in fig08:
         if not np.isfinite(phi):
             notes.append(f"fig08: {label} has no flux bins, not plotted")
-    written.append(figs.phi_tau_figure(out / "fig08_phi_tau.png", fig08, tau_c, load_mpm_1948()))
+    written.append(figs.phi_tau_figure(out / "fig08_phi_tau.png", fig08, tau_c, load_mpm_1948(),
+                                       title))
     series = []
     for run, label in zip(runs, labels):
         free = ~run.fixed
@@ -596,17 +602,17 @@ def _run_figures(figs, out, runs, rows, labels, slugs, tau_c, bin_width, written
         series.append((label, d_ratio, run.hiding[free],
                        binned_quartiles(d_ratio, run.hiding[free], bin_width)))
     written.append(figs.hiding_figure(out / "fig10_hiding.png", series, bin_width))
-    _amplitude_figure(figs, out, points, written, notes)
+    _amplitude_figure(figs, out, points, written, notes, title)
 
 
-def _amplitude_figure(figs, out, pairs, written, notes):
+def _amplitude_figure(figs, out, pairs, written, notes, title=None):
     points = [(label, row["amplitude"], row["phi_s_mean"], row.get("phi_s_mean_se", math.nan))
               for label, row in pairs
               if row["forcing_kind"] == "sinusoid" and np.isfinite(row["amplitude"])]
     if len({p[1] for p in points}) < 2:
         notes.append("fig13 not written: it needs two sinusoid runs of different forcing.amplitude")
         return
-    written.append(figs.amplitude_figure(out / "fig13_amplitude.png", points))
+    written.append(figs.amplitude_figure(out / "fig13_amplitude.png", points, title))
 
 
 def _tilt_figures(figs, out, runs, labels, tilts, bin_width, written, notes):
@@ -654,13 +660,13 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     spin_up : float, optional
         Start of each run [s] left out of its means, instead of the run's
         own ``flux.spin_up``.
-    sweep : (manifest path, swept keys), optional
+    sweep : (manifest path, swept keys, sweep name), optional
         Analyse the members of a sweep (:mod:`bedsim.analysis.sweep`)
         instead of ``runs``: ``summary.csv`` gains the member, the swept
         keys, the seed and the time step; ensembles over seeds are reduced
         in ``ensemble.csv`` and drawn in fig08 and fig13 with error bars of
-        one standard error; ``summary.nc`` holds the table along a
-        ``member`` dimension.
+        one standard error; fig07 and fig10 draw the first member of each
+        point; ``summary.nc`` holds the table along a ``member`` dimension.
 
     Returns
     -------
@@ -704,7 +710,7 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     partial_notes = []
     members = None
     if sweep is not None:
-        manifest, keys = sweep
+        manifest, keys, name = sweep
         found = sweeps.member_files(manifest, partial_notes)
         members = [m for m, _p in found]
         runs = [str(p) for _m, p in found]
@@ -722,23 +728,13 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     rows = [run_row(r, spin_up) for r in run_data]
     labels, slugs = _labels(run_data)
     written, notes = [], partial_notes
-    table_columns, points = COLUMNS, None
+    table_columns, points, title, shown = COLUMNS, None, None, None
     if members is not None:
-        for row, member, run in zip(rows, members, run_data):
-            row.update(sweeps.member_columns(member, run.config, keys))
-        table_columns = (*sweeps.columns(keys), *COLUMNS)
-        ensembles = sweeps.reduce_ensembles(rows, keys)
-        for e, first in zip(ensembles, _first_of_each(rows, keys)):
-            e["forcing_kind"], e["amplitude"] = first["forcing_kind"], first["amplitude"]
-        points = [(sweeps.ensemble_label(e, keys), e) for e in ensembles]
-        written.append(write_summary(ensembles, out / sweeps.ENSEMBLE_FILE,
-                                     sweeps.ensemble_columns(keys)))
-        dataset = sweeps.sweep_dataset(rows, keys, table_columns)
-        dataset.to_netcdf(out / sweeps.DATASET_FILE)
-        written.append(out / sweeps.DATASET_FILE)
+        table_columns, points, title, shown = _sweep_tables(out, rows, members, run_data, keys,
+                                                            name, written, notes)
     if run_data:
         _run_figures(figs, out, run_data, rows, labels, slugs, tau_c, bin_width, written, notes,
-                     points)
+                     points, title, shown)
     if tilt_data:
         _tilt_figures(figs, out, run_data, labels, tilt_data, bin_width, written, notes)
     else:
@@ -750,6 +746,32 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     write_provenance(out / PROVENANCE_FILE, runs, tilts, options, [csv_path, *written])
     figures = [p for p in written if Path(p).suffix == ".png"]
     return Summary(rows, csv=csv_path, figures=figures, notes=notes)
+
+
+def _sweep_tables(out, rows, members, run_data, keys, name, written, notes):
+    """The sweep's part of :func:`analyze`: the member columns added to
+    ``rows``, ``ensemble.csv`` and ``summary.nc`` written; returns the
+    table's columns, fig08/fig13's points and title, and the runs fig07 and
+    fig10 draw (the first member of each point)."""
+    from bedsim.analysis import sweep as sweeps
+
+    for row, member, run in zip(rows, members, run_data):
+        row.update(sweeps.member_columns(member, run.config, keys))
+    table_columns = (*sweeps.columns(keys), *COLUMNS)
+    ensembles = sweeps.reduce_ensembles(rows, keys)
+    firsts = _first_of_each(rows, keys)
+    for e, first in zip(ensembles, firsts):
+        e["forcing_kind"], e["amplitude"] = first["forcing_kind"], first["amplitude"]
+    points = [(sweeps.ensemble_label(e, keys), e) for e in ensembles]
+    shown = [i for i, row in enumerate(rows) if any(row is f for f in firsts)]
+    if len(shown) < len(rows):
+        notes.append(f"fig07, fig10: the first member of each of the {len(shown)} points "
+                     f"only (of {len(rows)} members)")
+    written.append(write_summary(ensembles, out / sweeps.ENSEMBLE_FILE,
+                                 sweeps.ensemble_columns(keys)))
+    sweeps.sweep_dataset(rows, keys, table_columns).to_netcdf(out / sweeps.DATASET_FILE)
+    written.append(out / sweeps.DATASET_FILE)
+    return table_columns, points, sweeps.ensemble_title(name, ensembles), shown
 
 
 def _first_of_each(rows, keys):

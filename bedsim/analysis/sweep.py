@@ -134,6 +134,13 @@ def ensemble_label(row, keys) -> str:
     return ", ".join(f"{k}={row.get(k)}" for k in keys) or "all members"
 
 
+def ensemble_title(name, ensembles) -> str:
+    """The title of a sweep's figures: its name and the members per point."""
+    counts = sorted({int(e["n_members"]) for e in ensembles})
+    each = (f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}-{counts[-1]}")
+    return f"sweep {name}: mean of {each} member(s) per point, ± 1 standard error"
+
+
 def sweep_dataset(rows, keys, cols) -> xr.Dataset:
     """The summary rows along a ``member`` dimension: the swept keys, the
     seed and the time step as coordinates, the other numeric columns of

@@ -210,6 +210,7 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         sim.restore(arrays, str(checkpoint.folder(out_path)))
     writer = RunWriter(out_path, diameter=grains.diameter, fixed=grains.fixed.astype(np.int8),
                        attrs=attrs, flush_frames=case.output.flush_frames,
+                       variables=case.output.variables, complevel=case.output.compression,
                        resume=None if saved is None else (chunks, hiding))
     ends, fluxes = meta["flux_ends"], meta["flux"]  # every flux bin so far
     every = case.output.checkpoint_interval

@@ -41,10 +41,12 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+from bedsim.edge.errors import InputError
 from bedsim.io import checkpoint
 from bedsim.io.netcdf import is_partial, open_netcdf, partial_path
 
 MANIFEST_COLUMNS = ("member", "overrides", "seed", "file", "status", "wall_s")
+CONNECT_TIMEOUT_S = 10
 BEDSIM = [sys.executable, "-m", "bedsim"]
 
 
@@ -313,16 +315,30 @@ def run_members(sweep, indices, *, jobs=1, scheduler=None, note=print) -> list[R
     return [results[i] for i in indices]
 
 
-def _run_dask(todo, scheduler, jobs, done) -> None:
-    from dask.distributed import Client, LocalCluster, as_completed
-
-    cluster = None
+def _client(scheduler, jobs):
+    """(a Dask client, the LocalCluster it runs on or None); a scheduler
+    that cannot be reached is an :class:`InputError` naming it."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise InputError("--scheduler", None, "needs dask.distributed: "
+                         "pip install 'dask[distributed]'") from None
     if scheduler == "local":
         cluster = LocalCluster(n_workers=max(1, jobs), threads_per_worker=1, processes=True,
                                dashboard_address=None)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
+        return Client(cluster), cluster
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT_S), None
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError("--scheduler", None, f"cannot reach the Dask scheduler "
+                         f"{scheduler!r} within {CONNECT_TIMEOUT_S} s "
+                         f"({type(exc).__name__})") from None
+
+
+def _run_dask(todo, scheduler, jobs, done) -> None:
+    from dask.distributed import as_completed
+
+    client, cluster = _client(scheduler, jobs)
     try:
         futures = {client.submit(run_command, list(job.cmd), job.log, pure=False,
                                  key=f"bedsim-member-{job.index}-{os.getpid()}"): (job, m)

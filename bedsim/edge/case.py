@@ -310,6 +310,14 @@ SCHEMA: tuple[Key, ...] = (
     Key("output.checkpoint_interval", "float", 0.0, "s",
         "Simulated time between checkpoints for `run --resume`, each written at a flush; "
         "0: at every flush.", ge=0),
+    Key("output.compression", "int", 4, "-",
+        "zlib level (1-9) of the per-grain frame variables of run files; 0: uncompressed. "
+        "The values are stored exactly either way.", ge=0, le=9),
+    Key("output.variables", "names", ("x", "y", "z", "vx", "vy", "vz", "state", "n_contacts",
+                                      "xu"), "-",
+        "Per-grain variables a run file stores at every frame; `x`, `y`, `z` and `state` "
+        "must be kept (every reader needs them).",
+        choices=("x", "y", "z", "vx", "vy", "vz", "state", "n_contacts", "xu")),
     Key("scene.particles", "particles", None, "-",
         "Explicit grains instead of a built bed: a list of mappings (keys below)."),
 )
@@ -429,7 +437,8 @@ assert [f.name for f in dataclasses.fields(Particle)] == [k.name for k in PARTIC
 
 _PYTYPES = {"float": float | None, "int": int | None, "bool": bool | None,
             "str": str | None, "choice": str | None, "path": str | None,
-            "paths": tuple[str, ...] | None, "particles": tuple[Particle, ...] | None}
+            "paths": tuple[str, ...] | None, "names": tuple[str, ...] | None,
+            "particles": tuple[Particle, ...] | None}
 
 
 def _make_section_class(section: str, keys: Sequence[Key] | None = None) -> type:
@@ -502,8 +511,9 @@ class Case:
                     continue
                 out[sec] = {"particles": [dataclasses.asdict(p) for p in rec.particles]}
                 continue
-            out[sec] = {k.name: getattr(rec, k.name) for k in _SECTION_KEYS[sec]
-                        if getattr(rec, k.name) is not None}
+            out[sec] = {k.name: list(v) if isinstance(v, tuple) else v
+                        for k in _SECTION_KEYS[sec]
+                        if (v := getattr(rec, k.name)) is not None}
         return out
 
     def to_yaml(self) -> str:
@@ -644,6 +654,20 @@ def _coerce(k: Key, v: Any, path: str, ctx: _Ctx) -> Any:
             else:
                 out.append(_coerce(one, item, f"{path}[{i}]", ctx))
         return tuple(out)
+    if t == "names":
+        if isinstance(v, str):
+            v = [v]
+        if not isinstance(v, (list, tuple)) or not all(isinstance(x, str) for x in v):
+            raise ctx.error(path, f"must be a list of names, got {_show(v)}")
+        for x in v:
+            if x not in k.choices:
+                close = difflib.get_close_matches(x, k.choices, n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                raise ctx.error(path, f"unknown name {_show(x)}; allowed: "
+                                f"{', '.join(k.choices)}{hint}")
+        if len(set(v)) != len(v):
+            raise ctx.error(path, f"names a variable twice: {_show(v)}")
+        return tuple(c for c in k.choices if c in v)  # in the table's order
     if t in ("str", "choice", "path"):
         if not isinstance(v, str):
             raise ctx.error(path, f"must be text (quote it), got {_show(v)}")
@@ -815,6 +839,10 @@ def _build(raw: Any, ctx: _Ctx) -> Case:
 
 
 def _cross_checks(case: Case, ctx: _Ctx) -> None:
+    missing = [v for v in ("x", "y", "z", "state") if v not in case.output.variables]
+    if missing:
+        raise ctx.error("output.variables", f"must keep {', '.join(missing)}: every reader of "
+                        "run files needs x, y, z and state")
     g = case.grains
     # Lognormal bounds: min <= mean <= max and min < max.
     if g is not None and g.distribution == "lognormal":
@@ -1055,12 +1083,15 @@ def defaults_markdown() -> str:
             return "none"
         if isinstance(k.default, bool):
             return "`true`" if k.default else "`false`"
+        if isinstance(k.default, tuple):
+            return "`[" + ", ".join(k.default) + "]`"
         return f"`{k.default}`"
 
     def meaning(k: Key) -> str:
         text = k.doc
         if k.choices:
-            text += " One of " + ", ".join(f"`{c}`" for c in k.choices) + "."
+            text += (" A list of " if k.type == "names" else " One of ") + ", ".join(
+                f"`{c}`" for c in k.choices) + "."
         rng = [f"{op} {_num(b)}" for op, b in
                ((">", k.gt), (">=", k.ge), ("<", k.lt), ("<=", k.le)) if b is not None]
         if rng:

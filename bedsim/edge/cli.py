@@ -341,7 +341,7 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, spin_
             from bedsim.edge.case import tool_options
 
             opts = tool_options("analyze", {"analyze": {}}, source="command line", sets=given)
-            runs, swept = [], (sweep.manifest, sweep.keys)
+            runs, swept = [], (sweep.manifest, sweep.keys, sweep.name)
         else:
             opts = _tool_options("analyze", list(inputs), "runs", given, sets)
             runs, swept = list(opts.runs), None
@@ -527,7 +527,11 @@ def sweep_cmd(sweep_file, list_only, task_index, jobs, scheduler, prepare, sets,
             click.echo(f"{sweep.manifest}: {_count(len(sweep.members), 'member')}", err=True)
         return
     indices = [index] if index is not None else list(range(len(sweep.members)))
-    results = runner.run_members(sweep, indices, jobs=jobs or 1, scheduler=scheduler, note=note)
+    try:
+        results = runner.run_members(sweep, indices, jobs=jobs or 1, scheduler=scheduler,
+                                     note=note)
+    except InputError as err:  # a Dask scheduler that cannot be reached
+        _fail(err)
     click.echo(_table([{"member": r.index, "overrides": r.overrides, "status": r.status,
                         "wall_s": f"{r.wall_s:.1f}" if r.wall_s else "", "file": r.file,
                         "detail": r.detail} for r in results],

@@ -311,7 +311,6 @@ def sweep_from_dict(raw: Any, file: str, sets: Sequence[str] = (),
         raise InputError(file, "output", f"must be a folder name, got {_show(output)}")
     output = Path(os.path.normpath(os.path.join(folder, os.path.expanduser(output))))
     axes = _axes(raw["axes"], file)
-    axes = {k: [_absolute(k, v, folder) for v in vals] for k, vals in axes.items()}
     fixed = _fixed(raw.get("set"), file, folder)
     base, base_file, base_dir = _base(raw["base"], file, folder)
 
@@ -330,10 +329,14 @@ def sweep_from_dict(raw: Any, file: str, sets: Sequence[str] = (),
             seed = base_case.seed + s
             stem = f"{name}_{index:0{width}d}_{member_hash(point, seed)}"
             where = f"{file}: member {index}"
-            case = case_of(point, seed, stem, where)
+            # paths as the sweep file gives them name the member (the same on every
+            # machine); the case takes them relative to the sweep file's folder
+            case = case_of({k: _absolute(k, v, folder) for k, v in point.items()}, seed, stem,
+                           where)
             bed_stem, bed_case = None, None
             if bed == "shared" and case.scene.particles is None:
-                shared = bed_overrides(point, case.bed.method)
+                shared = bed_overrides({k: _absolute(k, v, folder) for k, v in point.items()},
+                                       case.bed.method)
                 bed_stem = f"bed_{member_hash(shared, base_case.seed)}"
                 if bed_stem not in beds:
                     beds[bed_stem] = case_of(shared, base_case.seed, f"{name}-{bed_stem}", where)

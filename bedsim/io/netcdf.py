@@ -124,8 +124,33 @@ def _grain_vars(ds, diameter, fixed):
     f[:] = fixed
 
 
-def _define(ds, diameter, fixed, attrs):
-    """Dimensions, variables and attributes of an empty bed/run file."""
+FRAME_VARIABLES = ("x", "y", "z", "vx", "vy", "vz", "state", "n_contacts", "xu")
+"""The per-grain variables of a frame, in the order of ``output.variables``."""
+REQUIRED_FRAME_VARIABLES = ("x", "y", "z", "state")
+"""Those every reader of run files needs (``output.variables`` must keep them)."""
+
+
+FRAMES_PER_CHUNK = 16
+"""Frames per compressed chunk: a resting grain repeats its values from
+frame to frame, which zlib finds only within a chunk."""
+
+
+def _frame_var(ds, name, dtype, complevel):
+    """A (time, particle) variable, zlib-compressed (with byte shuffling)
+    at ``complevel`` 1-9, uncompressed at 0; a chunk is
+    :data:`FRAMES_PER_CHUNK` frames of every grain."""
+    if complevel <= 0:
+        return ds.createVariable(name, dtype, ("time", "particle"))
+    n = max(1, len(ds.dimensions["particle"]))
+    return ds.createVariable(name, dtype, ("time", "particle"), zlib=True,
+                             complevel=int(complevel), shuffle=True,
+                             chunksizes=(FRAMES_PER_CHUNK, n))
+
+
+def _define(ds, diameter, fixed, attrs, variables=FRAME_VARIABLES, complevel=0):
+    """Dimensions, variables and attributes of an empty bed/run file: of the
+    per-grain frame variables only ``variables``, compressed at
+    ``complevel`` (see :func:`_frame_var`)."""
     n = len(diameter)
     ds.createDimension("time", None)
     ds.createDimension("particle", n)
@@ -140,16 +165,18 @@ def _define(ds, diameter, fixed, attrs):
     p.long_name = "particle index, in the order of the scene or bed it came from"
     p[:] = np.arange(n, dtype=np.int32)
     for name, dtype, long_name, units in _FRAME_VARS:
-        v = ds.createVariable(name, dtype, ("time", "particle"))
-        v.long_name = long_name
-        v.units = units
-    s = ds.createVariable("state", "i1", ("time", "particle"))
+        if name in variables:
+            v = _frame_var(ds, name, dtype, complevel)
+            v.long_name = long_name
+            v.units = units
+    s = _frame_var(ds, "state", "i1", complevel)
     s.long_name = "particle state"
     s.flag_values = np.arange(1, 6, dtype=np.int8)
     s.flag_meanings = STATE_MEANINGS
-    c = ds.createVariable("n_contacts", "i2", ("time", "particle"))
-    c.long_name = "number of touching neighbours, the floor counted as one"
-    c.units = "1"
+    if "n_contacts" in variables:
+        c = _frame_var(ds, "n_contacts", "i2", complevel)
+        c.long_name = "number of touching neighbours, the floor counted as one"
+        c.units = "1"
     _grain_vars(ds, diameter, fixed)
     u = ds.createVariable("u_forcing", "f8", ("time",))
     u.long_name = "forcing velocity at x = 0 (scaled)"
@@ -171,9 +198,11 @@ def _append_frame(ds, time, pos, vel, state, n_contacts, u_forcing):
     for a, name in enumerate(("x", "y", "z")):
         ds[name][k, :] = pos[:, a]
     for a, name in enumerate(("vx", "vy", "vz")):
-        ds[name][k, :] = vel[:, a]
+        if name in ds.variables:  # the run's output.variables
+            ds[name][k, :] = vel[:, a]
     ds["state"][k, :] = state
-    ds["n_contacts"][k, :] = n_contacts
+    if "n_contacts" in ds.variables:
+        ds["n_contacts"][k, :] = n_contacts
     ds["u_forcing"][k] = u_forcing
 
 
@@ -235,7 +264,8 @@ class RunWriter:
     ``HDF5_USE_FILE_LOCKING=FALSE`` itself before importing netCDF4.
     """
 
-    def __init__(self, path, *, diameter, fixed, attrs, flush_frames, resume=None):
+    def __init__(self, path, *, diameter, fixed, attrs, flush_frames, resume=None,
+                 variables=FRAME_VARIABLES, complevel=0):
         self.final = Path(path)
         self.path = partial_path(self.final)
         self.flush_frames = int(flush_frames)
@@ -247,15 +277,16 @@ class RunWriter:
         self._attrs = dict(attrs, completed="false")
         self._hiding = None
         with netCDF4.Dataset(self.path, "w", format="NETCDF4") as ds:
-            _define(ds, diameter, fixed, self._attrs)
+            _define(ds, diameter, fixed, self._attrs, variables, complevel)
             h = ds.createVariable("hiding", "f8", ("particle",))
             h.long_name = "time-mean squared ratio of reduced to unreduced velocity, (U_r/U_0)^2"
             h.units = "1"
             h.comment = ("sum of U_r^2 (Eq. 4, wake included) over sum of u(x,t)^2, "
                          "sampled at every frame; NaN where u was always 0")
-            un = ds.createVariable("xu", "f8", ("time", "particle"))
-            un.long_name = "unwrapped downstream position (x plus whole box lengths crossed)"
-            un.units = "m"
+            if "xu" in variables:
+                un = _frame_var(ds, "xu", "f8", complevel)
+                un.long_name = "unwrapped downstream position (x plus whole box lengths crossed)"
+                un.units = "m"
         if resume is None:
             checkpoint.start(self.final)
             self.chunks = 0
@@ -338,7 +369,8 @@ def _append_run(ds, frames, flux, kill_at=False):
     """Append frames (``RunWriter`` tuples) and flux bins to an open run file."""
     for time, pos, vel, state, nc, u, xu in frames:
         _append_frame(ds, time, pos, vel, state, nc, u)
-        ds["xu"][len(ds.dimensions["time"]) - 1, :] = xu
+        if "xu" in ds.variables:
+            ds["xu"][len(ds.dimensions["time"]) - 1, :] = xu
         if kill_at:
             import signal
 
