@@ -34,6 +34,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
+from bedsim.analysis import sweep as sweeps
 from bedsim.edge.errors import InputError
 from bedsim.io.netcdf import after_spin_up, check_complete
 
@@ -698,8 +699,6 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
         A file is missing, unreadable or not of its kind; nothing to
         analyse; a bad option.
     """
-    from bedsim.analysis import sweep as sweeps
-
     if isinstance(runs, (str, Path)):
         runs = [runs]
     runs = list(runs)
@@ -753,17 +752,12 @@ def _sweep_tables(out, rows, members, run_data, keys, name, written, notes):
     ``rows``, ``ensemble.csv`` and ``summary.nc`` written; returns the
     table's columns, fig08/fig13's points and title, and the runs fig07 and
     fig10 draw (the first member of each point)."""
-    from bedsim.analysis import sweep as sweeps
-
     for row, member, run in zip(rows, members, run_data):
         row.update(sweeps.member_columns(member, run.config, keys))
     table_columns = (*sweeps.columns(keys), *COLUMNS)
     ensembles = sweeps.reduce_ensembles(rows, keys)
-    firsts = _first_of_each(rows, keys)
-    for e, first in zip(ensembles, firsts):
-        e["forcing_kind"], e["amplitude"] = first["forcing_kind"], first["amplitude"]
     points = [(sweeps.ensemble_label(e, keys), e) for e in ensembles]
-    shown = [i for i, row in enumerate(rows) if any(row is f for f in firsts)]
+    shown = [indices[0] for indices in sweeps.groups(rows, keys)]
     if len(shown) < len(rows):
         notes.append(f"fig07, fig10: the first member of each of the {len(shown)} points "
                      f"only (of {len(rows)} members)")
@@ -772,15 +766,6 @@ def _sweep_tables(out, rows, members, run_data, keys, name, written, notes):
     sweeps.sweep_dataset(rows, keys, table_columns).to_netcdf(out / sweeps.DATASET_FILE)
     written.append(out / sweeps.DATASET_FILE)
     return table_columns, points, sweeps.ensemble_title(name, ensembles), shown
-
-
-def _first_of_each(rows, keys):
-    """The first row of each distinct combination of swept values, in the
-    order :func:`bedsim.analysis.sweep.reduce_ensembles` gives them."""
-    seen = {}
-    for row in rows:
-        seen.setdefault(tuple(str(row.get(k)) for k in keys), row)
-    return list(seen.values())
 
 
 def remove_earlier_outputs(out: Path) -> list[Path]:

@@ -110,17 +110,30 @@ def _mean_se(values) -> tuple[float, float]:
     return float(x.mean()), se
 
 
+#: Per-member columns an ensemble takes from its first member: they describe
+#: the forcing, the same for every seed of a point (fig13 reads them).
+FIRST_MEMBER_COLUMNS = ("forcing_kind", "amplitude")
+
+
+def groups(rows, keys) -> list[list[int]]:
+    """The indices of ``rows`` that share every swept value (an ensemble),
+    one list per distinct combination in order of first appearance."""
+    found: dict[str, list[int]] = {}
+    for i, row in enumerate(rows):
+        found.setdefault(json.dumps([row.get(k) for k in keys], default=str), []).append(i)
+    return list(found.values())
+
+
 def reduce_ensembles(rows, keys) -> list[dict]:
-    """One row per distinct combination of swept values (in order of first
-    appearance): the values, ``n_members``, ``seeds`` (space-separated) and
-    for each quantity ``Q`` of :data:`ENSEMBLE_QUANTITIES` its mean ``Q``
-    and standard error ``Q_se`` over the members (finite values only)."""
-    groups: dict[str, list[dict]] = {}
-    for row in rows:
-        groups.setdefault(json.dumps([row.get(k) for k in keys], default=str), []).append(row)
+    """One row per ensemble of :func:`groups`: the swept values,
+    ``n_members``, ``seeds`` (space-separated), the first member's
+    :data:`FIRST_MEMBER_COLUMNS`, and for each quantity ``Q`` of
+    :data:`ENSEMBLE_QUANTITIES` its mean ``Q`` and standard error ``Q_se``
+    over the members (finite values only)."""
     out = []
-    for members in groups.values():
-        reduced = {k: members[0].get(k) for k in keys}
+    for indices in groups(rows, keys):
+        members = [rows[i] for i in indices]
+        reduced = {k: members[0].get(k) for k in (*keys, *FIRST_MEMBER_COLUMNS)}
         reduced["n_members"] = len(members)
         reduced["seeds"] = " ".join(str(m.get("seed")) for m in members)
         for q in ENSEMBLE_QUANTITIES:

@@ -32,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import fcntl
+import io
 import os
 import signal
 import subprocess
@@ -102,8 +103,10 @@ def member_state(run_file: Path, case_yaml: str) -> tuple[str, str]:
 
 
 def _write_text(path: Path, text: str) -> None:
+    """Write ``text`` under a temporary name and rename it into place, so a
+    reader never sees half a file."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
+    tmp.write_text(text, encoding="utf-8", newline="")
     os.replace(tmp, path)
 
 
@@ -176,15 +179,16 @@ def ensure_bed(output: Path, stem: str, bed_case, note) -> Path:
     return bed
 
 
+def shared_beds(members) -> dict:
+    """The shared beds the members need, each once: stem -> its case."""
+    return {m.bed: m.bed_case for m in members if m.bed is not None}
+
+
 def prepare(sweep, note) -> list[Path]:
     """Build every shared bed of the sweep (``bedsim sweep --prepare``)."""
     sweep.output.mkdir(parents=True, exist_ok=True)
-    done, beds = set(), []
-    for m in sweep.members:
-        if m.bed is not None and m.bed not in done:
-            done.add(m.bed)
-            beds.append(ensure_bed(sweep.output, m.bed, m.bed_case, note))
-    return beds
+    return [ensure_bed(sweep.output, stem, case, note)
+            for stem, case in shared_beds(sweep.members).items()]
 
 
 @dataclass(frozen=True)
@@ -260,12 +264,11 @@ def update_manifest(sweep, results=()) -> Path:
                 if r.status != "skipped" or not row["wall_s"]:
                     row["wall_s"] = f"{r.wall_s:.2f}" if r.wall_s else row["wall_s"]
             rows.append(row)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        with tmp.open("w", newline="", encoding="utf-8") as fh:
-            writer = csv.DictWriter(fh, fieldnames=MANIFEST_COLUMNS)
-            writer.writeheader()
-            writer.writerows(rows)
-        os.replace(tmp, path)
+        text = io.StringIO(newline="")
+        writer = csv.DictWriter(text, fieldnames=MANIFEST_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+        _write_text(path, text.getvalue())
     return path
 
 
@@ -278,19 +281,17 @@ def run_members(sweep, indices, *, jobs=1, scheduler=None, note=print) -> list[R
     members = [sweep.members[i] for i in indices]
     sweep.output.mkdir(parents=True, exist_ok=True)
     results: dict[int, Result] = {}
-    beds_failed: dict[str, str] = {}
-    for m in members:
-        if m.bed is not None and m.bed not in beds_failed:
-            try:
-                ensure_bed(sweep.output, m.bed, m.bed_case, note)
-                beds_failed[m.bed] = ""
-            except RuntimeError as err:
-                beds_failed[m.bed] = str(err)
+    bed_errors: dict[str, str] = {}  # why a shared bed could not be built
+    for stem, case in shared_beds(members).items():
+        try:
+            ensure_bed(sweep.output, stem, case, note)
+        except RuntimeError as err:
+            bed_errors[stem] = str(err)
     todo: list[tuple[Job, object]] = []
     for m in members:
-        if m.bed is not None and beds_failed.get(m.bed):
+        if m.bed in bed_errors:
             results[m.index] = Result(m.index, m.overrides_text(), f"{m.stem}.nc", "failed",
-                                      beds_failed[m.bed])
+                                      bed_errors[m.bed])
             continue
         planned = plan(sweep, m, note)
         if isinstance(planned, Result):

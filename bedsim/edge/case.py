@@ -44,6 +44,7 @@ from typing import Any
 import yaml
 
 from bedsim.edge.errors import InputError
+from bedsim.io.variables import FRAME_VARIABLES, REQUIRED_FRAME_VARIABLES
 
 __all__ = [
     "Case",
@@ -313,11 +314,9 @@ SCHEMA: tuple[Key, ...] = (
     Key("output.compression", "int", 4, "-",
         "zlib level (1-9) of the per-grain frame variables of run files; 0: uncompressed. "
         "The values are stored exactly either way.", ge=0, le=9),
-    Key("output.variables", "names", ("x", "y", "z", "vx", "vy", "vz", "state", "n_contacts",
-                                      "xu"), "-",
+    Key("output.variables", "names", FRAME_VARIABLES, "-",
         "Per-grain variables a run file stores at every frame; `x`, `y`, `z` and `state` "
-        "must be kept (every reader needs them).",
-        choices=("x", "y", "z", "vx", "vy", "vz", "state", "n_contacts", "xu")),
+        "must be kept (every reader needs them).", choices=FRAME_VARIABLES),
     Key("scene.particles", "particles", None, "-",
         "Explicit grains instead of a built bed: a list of mappings (keys below)."),
 )
@@ -689,10 +688,8 @@ def _glob(pattern: str, path: str, ctx: _Ctx) -> list[str]:
     the case file's folder, like a plain name); none is an error."""
     import glob
 
-    p = os.path.expanduser(pattern)
-    if not os.path.isabs(p):
-        p = os.path.join(os.getcwd() if ctx.file_for(path) == SET else ctx.base_dir, p)
-    found = sorted(os.path.normpath(f) for f in glob.glob(p) if os.path.isfile(f))
+    found = sorted(os.path.normpath(f) for f in glob.glob(_absolute_path(pattern, path, ctx))
+                   if os.path.isfile(f))
     if not found and ctx.check_files:
         raise ctx.error(path, f"no file matches the pattern {_show(pattern)}")
     return found
@@ -708,14 +705,19 @@ def _check_range(k: Key, v: float, path: str, ctx: _Ctx) -> None:
     raise ctx.error(path, f"must be {' and '.join(parts)}{_unit(k)}, got {_show(v)}")
 
 
-def _resolve_path(v: str, path: str, ctx: _Ctx) -> str:
+def _absolute_path(v: str, path: str, ctx: _Ctx) -> str:
+    """The file name ``v`` of key ``path`` as an absolute, normalised path."""
     p = os.path.expanduser(v)
     if not os.path.isabs(p):
         # A path given with --set is relative to the working directory (the
         # shell's view); one in the case file is relative to the file's folder.
         base = os.getcwd() if ctx.file_for(path) == SET else ctx.base_dir
         p = os.path.join(base, p)
-    p = os.path.normpath(os.path.abspath(p))
+    return os.path.normpath(os.path.abspath(p))
+
+
+def _resolve_path(v: str, path: str, ctx: _Ctx) -> str:
+    p = _absolute_path(v, path, ctx)
     if ctx.check_files and not os.path.isfile(p):
         raise ctx.error(path, f"no such file: {p}")
     return p
@@ -839,10 +841,10 @@ def _build(raw: Any, ctx: _Ctx) -> Case:
 
 
 def _cross_checks(case: Case, ctx: _Ctx) -> None:
-    missing = [v for v in ("x", "y", "z", "state") if v not in case.output.variables]
+    missing = [v for v in REQUIRED_FRAME_VARIABLES if v not in case.output.variables]
     if missing:
         raise ctx.error("output.variables", f"must keep {', '.join(missing)}: every reader of "
-                        "run files needs x, y, z and state")
+                        f"run files needs {', '.join(REQUIRED_FRAME_VARIABLES)}")
     g = case.grains
     # Lognormal bounds: min <= mean <= max and min < max.
     if g is not None and g.distribution == "lognormal":

@@ -505,6 +505,7 @@ def sweep_cmd(sweep_file, list_only, task_index, jobs, scheduler, prepare, sets,
             raise InputError(sweep_file, "output", f"'{folder}' exists and is not a folder")
     except InputError as err:
         _fail(err)
+    from bedsim.analysis.summary import format_table
     from bedsim.commands import sweep as runner
 
     note = (lambda _m: None) if quiet else _note
@@ -514,7 +515,7 @@ def sweep_cmd(sweep_file, list_only, task_index, jobs, scheduler, prepare, sets,
             state, _why = runner.member_state(runner.paths(folder, m.stem)[0], m.case.to_yaml())
             rows.append({"member": m.index, "overrides": m.overrides_text(), "seed": m.seed,
                          "file": f"{m.stem}.nc", "state": state})
-        click.echo(_table(rows, ("member", "overrides", "seed", "file", "state")))
+        click.echo(format_table(rows, ("member", "overrides", "seed", "file", "state")))
         return
     if prepare:
         try:
@@ -532,10 +533,10 @@ def sweep_cmd(sweep_file, list_only, task_index, jobs, scheduler, prepare, sets,
                                      note=note)
     except InputError as err:  # a Dask scheduler that cannot be reached
         _fail(err)
-    click.echo(_table([{"member": r.index, "overrides": r.overrides, "status": r.status,
+    click.echo(format_table([{"member": r.index, "overrides": r.overrides, "status": r.status,
                         "wall_s": f"{r.wall_s:.1f}" if r.wall_s else "", "file": r.file,
                         "detail": r.detail} for r in results],
-                      ("member", "overrides", "status", "wall_s", "file", "detail")))
+                            ("member", "overrides", "status", "wall_s", "file", "detail")))
     failed = [r for r in results if not r.ok]
     if failed:
         click.echo(f"bedsim: sweep: {_count(len(failed), 'member')} of {len(results)} did not "
@@ -544,16 +545,6 @@ def sweep_cmd(sweep_file, list_only, task_index, jobs, scheduler, prepare, sets,
         sys.exit(75 if stopped else 1)
     if not quiet:
         click.echo(f"{sweep.manifest}: {_count(len(results), 'member')} complete", err=True)
-
-
-def _table(rows, columns) -> str:
-    """A plain fixed-width table for the terminal."""
-    cells = [[str(r.get(c, "")) for c in columns] for r in rows]
-    widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(columns)]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths)).rstrip(),
-             "  ".join("-" * w for w in widths)]
-    lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths)).rstrip() for row in cells]
-    return "\n".join(lines)
 
 
 def _count(n: int, noun: str) -> str:

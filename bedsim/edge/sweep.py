@@ -123,6 +123,20 @@ def _known_key(key: str) -> bool:
             and field in {k.path for k in PARTICLE_KEYS})
 
 
+def _check_key(key: str, where: str, file: str, whole: bool = False) -> None:
+    """A case key a sweep may set (under ``where``: ``axes`` or ``set``):
+    any key of the case, or a whole section when ``whole``; not ``seed``
+    nor ``name``, which the sweep sets itself."""
+    if key == "seed":
+        raise InputError(file, f"{where}.seed", "members take the base's seed plus 0 ... "
+                         "seeds - 1: give their number as 'seeds: N'")
+    if key == "name":
+        raise InputError(file, f"{where}.name", "members are named by the sweep")
+    if not (whole or _known_key(key)):
+        raise InputError(file, f"{where}.{key}",
+                         "unknown case key; " + _suggest(key, sorted(_BY_PATH), ""))
+
+
 def _range_values(spec: Mapping, where: str, file: str) -> list:
     for k in spec:
         if k not in ("start", "stop", "num"):
@@ -162,16 +176,10 @@ def _axes(raw: Any, file: str) -> dict[str, list]:
     if not isinstance(raw, Mapping) or not raw:
         raise InputError(file, "axes", "must be a mapping of case keys to values, e.g. "
                          "axes: {forcing.scale: [1.0, 1.2]}")
-    valid = sorted(_BY_PATH)
     axes = {}
     for key, spec in raw.items():
         key = str(key)
-        if key == "seed":
-            raise InputError(file, "axes.seed", "give the number of seeds as 'seeds: N'")
-        if key == "name":
-            raise InputError(file, "axes.name", "members are named by the sweep")
-        if not _known_key(key):
-            raise InputError(file, f"axes.{key}", "unknown case key; " + _suggest(key, valid, ""))
+        _check_key(key, "axes", file)
         axes[key] = _axis_values(key, spec, file)
     return axes
 
@@ -253,12 +261,7 @@ def _fixed(raw: Any, file: str, folder: str) -> list[str]:
     out = []
     for key, value in raw.items():
         key = str(key)
-        whole = key in SECTIONS and isinstance(value, Mapping)  # replaces the section
-        if key in ("seed", "name") or not (whole or _known_key(key)):
-            hint = ("members take the base's seed plus 0 ... seeds - 1" if key == "seed" else
-                    "members are named by the sweep" if key == "name" else
-                    "unknown case key; " + _suggest(key, sorted(_BY_PATH), ""))
-            raise InputError(file, f"set.{key}", hint)
+        _check_key(key, "set", file, whole=key in SECTIONS and isinstance(value, Mapping))
         out.append(f"{key}={json.dumps(_absolute(key, value, folder))}")
     return out
 

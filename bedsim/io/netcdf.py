@@ -31,6 +31,7 @@ from bedsim.core.records import Grains
 from bedsim.core.state import STATE_MEANINGS
 from bedsim.edge.errors import InputError
 from bedsim.io import checkpoint
+from bedsim.io.variables import FRAME_VARIABLES
 
 CONVENTIONS = "CF-1.10"
 
@@ -122,12 +123,6 @@ def _grain_vars(ds, diameter, fixed):
     f.flag_values = np.array([0, 1], dtype=np.int8)
     f.flag_meanings = "free fixed"
     f[:] = fixed
-
-
-FRAME_VARIABLES = ("x", "y", "z", "vx", "vy", "vz", "state", "n_contacts", "xu")
-"""The per-grain variables of a frame, in the order of ``output.variables``."""
-REQUIRED_FRAME_VARIABLES = ("x", "y", "z", "state")
-"""Those every reader of run files needs (``output.variables`` must keep them)."""
 
 
 FRAMES_PER_CHUNK = 16
