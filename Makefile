@@ -28,7 +28,7 @@ PAPER   = $(OUT)/paper_mixed
 FIGS   ?= docs/figures/paper_mixed
 
 .PHONY: demo test test-fast lint bench bench-compile bench-dt env clean paper-figures render-deps \
-        sweep-scale fig8 fig13
+        sweep-scale fig8 fig13 validate-saltation
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -124,6 +124,13 @@ fig8: env
 fig13: env
 	$(BEDSIM) sweep configs/sweeps/fig13_uniform.yaml --jobs $(JOBS)
 	$(BEDSIM) analyze configs/sweeps/fig13_uniform.yaml -o docs/figures/fig13_uniform
+
+# Single-grain saltation against Sklar & Dietrich (2004) for every shipped
+# combination of forcing.profile, physics.lift and collisions.law (resumable:
+# finished stages are kept under benchmarks/saltation), and the e(St) laws
+validate-saltation: env
+	$(PY) scripts/validate_saltation.py --hops 100
+	$(PY) scripts/plot_restitution.py docs/figures/restitution.png
 
 clean:
 	rm -rf $(OUT) .pytest_cache

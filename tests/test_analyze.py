@@ -24,6 +24,7 @@ import yaml
 
 from bedsim.analysis.summary import (
     COLUMNS,
+    analysis_frame,
     analyze,
     binned_quartiles,
     format_table,
@@ -31,6 +32,7 @@ from bedsim.analysis.summary import (
     load_tilt,
     peak_lag,
     run_row,
+    top_grains,
 )
 from bedsim.edge.errors import InputError
 
@@ -38,6 +40,8 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 # --------------------------------------------------------------------------
 # Hand-made files: 20 grains, frames every 0.01 s for 0.4 s, flux bins 0.02 s.
+# The grains stand in ten columns of two, 1 cm apart (more than a diameter):
+# grains 10-19 on top of grains 0-9 until 0.2 s, below them from then on.
 
 N = 20
 N_FIXED = 4
@@ -48,6 +52,19 @@ BIN_ENDS = [0.02 * (j + 1) for j in range(20)]
 BIN_CENTRES = [0.02 * j + 0.01 for j in range(20)]
 PHI_SCALE = 2.0e-5                                          # ((s-1) g D50^3)^(1/2), m2/s
 PERIOD = 0.2
+LENGTH, WIDTH = 0.1, 0.05                                   # the periodic box [m]
+SWAP_TIME = 0.2                                             # the columns turn over [s]
+
+
+def _position(k, p):
+    """Centre (x, y, z) [m] of grain p at frame k."""
+    upper = (p >= 10) == (FRAME_TIMES[k] < SWAP_TIME - 1e-9)
+    return 0.01 * (p % 10) + 0.005, 0.025, 0.015 if upper else 0.005
+
+
+def _top_at(t):
+    """The grains on top at time t [s]: by construction, one per column."""
+    return [p for p in range(N) if (p >= 10) == (t < SWAP_TIME - 1e-9)]
 
 
 def _state(k, p):
@@ -85,7 +102,7 @@ def write_run(path, *, name, kind, amplitude, lag, tau_star, zero_flux=False, dr
         attrs = {"name": name, "d50": D50, "d50_number": D50, "tau_star": tau_star,
                  "phi_s_mean": values["phi_attr"], "u_bar": mean, "u_star": 0.17 * mean,
                  "seed": 1, "bedsim_version": "test", "title": f"bedsim run '{name}'",
-                 "Conventions": "CF-1.10", "domain_length": 0.1, "domain_width": 0.05,
+                 "Conventions": "CF-1.10", "domain_length": LENGTH, "domain_width": WIDTH,
                  "config": yaml.safe_dump({"name": name, "forcing": forcing})}
         for key, value in attrs.items():
             if key not in drop:
@@ -94,7 +111,9 @@ def write_run(path, *, name, kind, amplitude, lag, tau_star, zero_flux=False, dr
             "time": (("time",), "f8", FRAME_TIMES),
             "u_forcing": (("time",), "f8", u),
             "state": (("time", "particle"), "i1", state),
-            "x": (("time", "particle"), "f8", [[0.005 * p] * N for p in range(len(FRAME_TIMES))]),
+            **{v: (("time", "particle"), "f8",
+                   [[_position(k, p)[a] for p in range(N)] for k in range(len(FRAME_TIMES))])
+               for a, v in enumerate("xyz")},
             "diameter": (("particle",), "f8", DIAMETER),
             "fixed": (("particle",), "i1", fixed),
             "hiding": (("particle",), "f8", hiding),
@@ -242,6 +261,9 @@ def _expected_row(name, values, spec_amplitude, kind):
         "fraction_moving_mean": math.fsum(n_moving) / len(n_moving) / len(free),
         "hiding_median": statistics.median(values["hiding"][p] for p in free
                                            if not math.isnan(values["hiding"][p])),
+        # no spin_up attribute: the grains on top at frame 0
+        "hiding_median_top": statistics.median(values["hiding"][p] for p in _top_at(0.0)
+                                               if p in free),
     }
 
 
@@ -328,6 +350,7 @@ def test_loaders_read_what_was_written(hand_runs):
     files, values, tilts, angles = hand_runs
     run = load_run(files["B"])
     assert run.name == "B" and run.forcing["amplitude"] == 0.6
+    assert (run.length, run.width) == (LENGTH, WIDTH)
     assert list(run.fixed) == [bool(f) for f in values["B"]["fixed"]]
     tilt = load_tilt(tilts["after"])
     assert tilt.d50 == D50 and tilt.name == "tilt-after"
@@ -461,6 +484,7 @@ def test_analyze_real_runs(real_runs):
         assert (row["forcing_kind"], row["amplitude"]) == ("sinusoid", amplitude)
         assert row["duration_s"] == pytest.approx(0.1)
         assert row["n_flux_bins"] == 5
+        assert math.isfinite(row["hiding_median_top"])
     # both runs are named "case": the per-run figures stay apart
     names = {p.name for p in result.figures}
     assert {"fig07_flux_case_run1.png", "fig07_flux_case_run2.png", "fig08_phi_tau.png",
@@ -494,7 +518,7 @@ def test_cli_tilt_then_analyze_writes_every_figure(real_runs):
     record = yaml.safe_load((folder / "cli_out" / "analysis.yaml").read_text())
     assert [i["role"] for i in record["inputs"]] == ["run", "run", "tilt_before", "tilt_after"]
     assert all(i["seed"] == 0 for i in record["inputs"])
-    assert record["options"] == {"tau_c": 0.06, "bin_width": 0.5}
+    assert record["options"] == {"tau_c": 0.06, "bin_width": 0.5, "fig10_grains": "top"}
     assert set(record["outputs"]) == names - {"analysis.yaml"}
     # the printed table holds the CSV's numbers
     rows = _read_csv(folder / "cli_out" / "summary.csv")
@@ -573,3 +597,106 @@ def test_spin_up_override_leaves_out_the_start(hand_runs, tmp_path):
                   cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert float(_read_csv(tmp_path / "sp" / "summary.csv")[0]["spin_up_s"]) == cut
+
+
+# --------------------------------------------------------------------------
+# (f) fig10 on the grains at the top of the bed (analyze.fig10_grains)
+
+
+def _spy_on_fig10(monkeypatch):
+    """Record what each fig10 is given (its legend's word for the grains,
+    and per run the label, D/D50 and hiding), then draw it as usual."""
+    from bedsim.analysis import figures
+
+    calls, real = [], figures.hiding_figure
+
+    def spy(path, series, bin_width, grains):
+        calls.append((grains, [(label, np.asarray(d), np.asarray(h))
+                               for label, d, h, _bins in series]))
+        return real(path, series, bin_width, grains)
+
+    monkeypatch.setattr(figures, "hiding_figure", spy)
+    return calls
+
+
+def _hidings(values, grains):
+    return [values["hiding"][p] for p in grains if not math.isnan(values["hiding"][p])]
+
+
+def test_fig10_draws_the_topmost_grains_or_every_free_grain(hand_runs, tmp_path, monkeypatch):
+    files, values, _tilts, _angles = hand_runs
+    calls = _spy_on_fig10(monkeypatch)
+    drawn, rows = {}, {}
+    for grains in ("top", "free"):
+        out = tmp_path / grains
+        result = analyze([files["A"]], out, fig10_grains=grains)
+        assert (out / "fig10_hiding.png") in result.figures
+        assert (out / "fig10_hiding.png").read_bytes().startswith(PNG_MAGIC)
+        record = yaml.safe_load((out / "analysis.yaml").read_text())
+        assert record["options"]["fig10_grains"] == grains
+        drawn[grains], rows[grains] = calls[-1], result[0]
+    top = _top_at(0.0)                      # no spin_up attribute: frame 0; grains 10-19
+    free = list(range(N_FIXED, N))
+    assert drawn["top"][0] == "topmost grains" and drawn["free"][0] == "free grains"
+    for grains, chosen in (("top", top), ("free", free)):
+        [(label, d_ratio, hiding)] = drawn[grains][1]
+        assert label == "A"
+        np.testing.assert_allclose(d_ratio, [DIAMETER[p] / D50 for p in chosen], rtol=1e-12)
+        np.testing.assert_array_equal(hiding, [values["A"]["hiding"][p] for p in chosen])
+    assert len(drawn["top"][1][0][1]) == 10 and len(drawn["free"][1][0][1]) == 16
+    assert ((tmp_path / "top" / "fig10_hiding.png").read_bytes()
+            != (tmp_path / "free" / "fig10_hiding.png").read_bytes())
+    # the table gives both medians whatever fig10 draws
+    for row in rows.values():
+        assert row["hiding_median_top"] == pytest.approx(
+            statistics.median(_hidings(values["A"], top)), rel=1e-12)
+        assert row["hiding_median"] == pytest.approx(
+            statistics.median(_hidings(values["A"], free)), rel=1e-12)
+    assert rows["top"]["hiding_median_top"] != rows["top"]["hiding_median"]
+    with pytest.raises(InputError) as err:
+        analyze([files["A"]], tmp_path / "bad", fig10_grains="all")
+    assert err.value.key == "fig10_grains"
+
+
+def test_the_top_grains_are_those_of_the_first_frame_after_the_spin_up(hand_runs, tmp_path,
+                                                                       monkeypatch):
+    files, values, _tilts, _angles = hand_runs
+    run = load_run(files["A"])
+    # the first frame at or after the spin-up (within 1 ns counts as at it)
+    assert analysis_frame(run) == 0
+    assert analysis_frame(run, 0.195) == analysis_frame(run, SWAP_TIME - 1e-12) == 20
+    assert analysis_frame(run, 0.5) is None
+    mask, why = top_grains(run, 0.19)       # frame 19: grains 10-19 still on top
+    assert why is None and list(np.flatnonzero(mask)) == list(range(10, 20))
+    mask, why = top_grains(run, SWAP_TIME)  # frame 20: grains 0-9 on top, 0-3 fixed
+    assert why is None and list(np.flatnonzero(mask)) == list(range(N_FIXED, 10))
+
+    calls = _spy_on_fig10(monkeypatch)
+    result = analyze([files["A"]], tmp_path / "sp", spin_up=SWAP_TIME)
+    top = [p for p in _top_at(SWAP_TIME) if p >= N_FIXED]
+    [(_label, d_ratio, _hiding)] = calls[-1][1]
+    np.testing.assert_allclose(d_ratio, [DIAMETER[p] / D50 for p in top], rtol=1e-12)
+    assert result[0]["hiding_median_top"] == pytest.approx(
+        statistics.median(_hidings(values["A"], top)), rel=1e-12)
+    assert not any("no grains at the top" in n for n in result.notes)
+
+    # a spin-up past the last frame: no grain to take, and a note says so
+    late = analyze([files["A"]], tmp_path / "late", spin_up=1.0)
+    assert math.isnan(late[0]["hiding_median_top"])
+    assert len(calls[-1][1][0][1]) == 0 and (tmp_path / "late" / "fig10_hiding.png").exists()
+    assert any("no grains at the top" in n and "1 s" in n for n in late.notes)
+
+
+def test_cli_fig10_grains_option_and_case_key(hand_runs, tmp_path):
+    files, _values, _tilts, _angles = hand_runs
+    res = _bedsim("analyze", files["A"], "-o", tmp_path / "cli", "--fig10-grains", "free",
+                  cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "hiding_median_top" in res.stdout
+    record = yaml.safe_load((tmp_path / "cli" / "analysis.yaml").read_text())
+    assert record["options"]["fig10_grains"] == "free"
+    case = tmp_path / "an.yaml"
+    case.write_text(f"analyze: {{runs: [{files['A'].name}], fig10_grains: all}}\n")
+    res = _bedsim("analyze", case, "-o", tmp_path / "bad", cwd=tmp_path)
+    assert res.returncode == 2
+    assert "analyze.fig10_grains" in res.stderr and "Traceback" not in res.stderr

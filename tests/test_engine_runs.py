@@ -126,12 +126,21 @@ def test_strong_forcing_run_keeps_grains_apart_and_counts_flux():
     assert total / width == pytest.approx(rhs, rel=1e-12, abs=1e-18)
 
 
+# the physics options that change the force on resting grains (profile, lift)
+# or the impacts (law, friction): the shortcuts' cached thresholds must hold
+OPTIONS = ("forcing.profile=log", "physics.lift=true", "collisions.law=measured",
+           "collisions.friction=0.5")
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("buried", ["sheltered", "exposed"])
-def test_direct_and_shortcut_engines_agree(buried):
+@pytest.mark.parametrize("buried, options", [("sheltered", ()), ("exposed", ()),
+                                             ("sheltered", OPTIONS)],
+                         ids=["sheltered", "exposed", "sheltered-options"])
+def test_direct_and_shortcut_engines_agree(buried, options):
     runs = []
     for direct in ("false", "true"):
-        sim = sim_from_case_text(STRONG, sets=[f"engine.direct={direct}", f"wake.buried={buried}"])
+        sim = sim_from_case_text(STRONG, sets=[f"engine.direct={direct}", f"wake.buried={buried}",
+                                               *options])
         states = []
         for _ in range(30):
             sim.advance(10)

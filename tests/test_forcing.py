@@ -402,3 +402,57 @@ def test_compiled_sample_agrees_with_at(tmp_path):
     assert sample(f.u, f.t0, f.dt, -1.0) == f.u[0] == f.sample(-1.0)
     assert sample(f.u, f.t0, f.dt, f.t_end + 1.0) == f.u[-1] == f.sample(f.t_end + 1.0)
     assert math.isnan(sample(f.u, f.t0, f.dt, float("nan")))
+
+
+# --------------------------------------------------------------------------
+# One series for every time step (forcing.sample_interval)
+# --------------------------------------------------------------------------
+
+SYN = "{kind: synthetic, mean: 0.7, intensity: 0.29, integral_time: 0.1}"
+
+
+def test_the_synthetic_series_does_not_depend_on_the_time_step(tmp_path):
+    # the same seed at 2 ms, 1 ms, 0.5 ms and 0.1 ms: one realisation, sampled
+    # on the forcing's own 1 ms grid, so u(x, t) agrees bit for bit anywhere
+    fs = [make_forcing(make_case(tmp_path, SYN, dt=dt, seed=5)) for dt in (2e-3, 1e-3, 5e-4, 1e-4)]
+    assert all(f.dt == 1e-3 for f in fs)
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0.0, L, 500)
+    t = rng.uniform(0.0, 1.0, 500)
+    ref = fs[0].at(x, t)
+    for f in fs[1:]:
+        assert np.array_equal(f.u, fs[0].u)
+        assert np.array_equal(f.at(x, t), ref)
+    # and the compiled sampler the engine uses reads the same values
+    f = fs[-1]
+    got = np.array([sample_at(f.u, f.t0, f.dt, f.lag, f.u_bar, xi, ti) for xi, ti in zip(x, t)])
+    assert np.array_equal(got, ref)
+    # it is a real turbulent series, not a constant: the check above could fail
+    assert np.std(ref) > 0.1 * 0.29 * 0.7
+
+
+def test_the_sample_interval_key_sets_the_grid_and_the_realisation(tmp_path):
+    a = make_forcing(make_case(tmp_path, SYN[:-1] + ", sample_interval: 0.0005}", seed=5))
+    b = make_forcing(make_case(tmp_path, SYN, seed=5))
+    assert a.dt == 5e-4 and b.dt == 1e-3
+    # another grid draws another realisation with the same statistics
+    tau = np.arange(0.0, 1.0, 1e-3)
+    assert not np.allclose(a.sample(tau), b.sample(tau), atol=1e-3)
+    for f in (a, b):
+        assert abs(np.std(f.u) / (0.29 * 0.7) - 1) < 0.5  # about 12 integral times long
+
+
+def test_a_series_file_is_resampled_onto_the_same_grid_at_every_step(tmp_path):
+    t = np.linspace(0.0, 3.0, 61)                          # 0.05 s spacing
+    u = 1.0 + 0.3 * np.sin(2 * np.pi * t / 0.7)
+    write_csv(tmp_path / "s.csv", t, u)
+    fs = [make_forcing(make_case(tmp_path, "{kind: series, file: s.csv}", dt=dt))
+          for dt in (2e-3, 1e-4)]
+    assert fs[0].dt == fs[1].dt == 1e-3
+    assert np.array_equal(fs[0].u, fs[1].u)
+
+
+@pytest.mark.parametrize("bad", ["0", "-1e-3", "fast"])
+def test_a_bad_sample_interval_names_the_key(tmp_path, bad):
+    with pytest.raises(InputError, match="forcing.sample_interval"):
+        make_case(tmp_path, SYN[:-1] + f", sample_interval: {bad}}}")

@@ -33,7 +33,8 @@ CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 MACHINES = {
     "epyc-avx2": ("AMD EPYC with AVX2 and FMA and no AVX-512, numpy 2.4.6, numba 0.68.1 "
                   "(2026-12-17: the same hashes from 7bebd83 and from 66fc62d; 2026-12-20: "
-                  "recorded again after the change to impacts between moving grains). The "
+                  "recorded again after the change to impacts between moving grains, and again "
+                  "when the forcing got its own 1 ms sample grid). The "
                   "x86-64 CI machines of the stops up to 2026-12-16 had hashes of their own, "
                   "which that change retired; such a machine adds its hash from this commit"),
 }
@@ -48,10 +49,14 @@ GOLDEN = {
     # until a grain that hits a moving grain stopped losing its motion toward
     # it (it waits for that grain's step, or its step ends at the contact:
     # docs/engine.md, "Collisions"); recorded again on epyc-avx2 only.
-    "paper_mixed": (200, {"d36b00d792daad17": "epyc-avx2"}),
+    # Was d36b00d792daad17 until the forcing was sampled on its own grid
+    # (forcing.sample_interval, 1 ms) instead of the run's 2 ms step: another
+    # realisation of the synthetic series, the same for every dt.
+    "paper_mixed": (200, {"2b82f9f4710d0acb": "epyc-avx2"}),
     # 500 steps at its 0.1 ms: 0.05 s. Was c28f427d8b81c02c and
-    # 1e8a59656341dc8e until the same change.
-    "demo": (500, {"13b1fea6661a88b1": "epyc-avx2"}),
+    # 1e8a59656341dc8e until the same change; 13b1fea6661a88b1 until the
+    # forcing's own grid (1 ms here, where the step is 0.1 ms).
+    "demo": (500, {"76fba7a661b98000": "epyc-avx2"}),
 }
 
 

@@ -18,8 +18,12 @@ from bedsim.io import checkpoint
 from bedsim.io.netcdf import KILL_IN_FLUSH
 from tests.test_cli_run import CASE, bedsim
 
-# 0.5 s of the small case: 100 frames in 34 flushes, some 10 s of stepping
-LONG = CASE.replace("duration: 0.05", "duration: 0.5")
+# 0.5 s of the small case: 100 frames in 34 flushes, some 10 s of stepping; with
+# the log profile, whose bed top a resumed run must take from the run's start
+# (the checkpoint's grains have moved), not from the grains it resumes with
+LONG = (CASE.replace("duration: 0.05", "duration: 0.5")
+        .replace("period: 0.1}", "period: 0.1, profile: log}"))
+assert "profile: log" in LONG
 
 
 def start(case, out, *extra, env=None):

@@ -114,7 +114,8 @@ def test_a_grain_below_a_resting_grain_feels_no_flow():
     def drag_x():
         fac, mk = shading(sim, 0)
         force = np.empty(3)
-        drag_force(0.5, np.zeros(3), sim.radius[0], fac, mk, sim.vel, sim.area, sim.prm, force)
+        drag_force(0.5, np.zeros(3), sim.radius[0], sim.pos[0, 2], fac, mk, sim.vel, sim.area,
+                   sim.zeta, sim.prm, force)
         return force[0]
 
     # the grain on top covers every face point of the one below it

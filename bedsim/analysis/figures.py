@@ -167,21 +167,26 @@ def phi_tau_figure(path, points, tau_c, mpm, title=None) -> Path:
     return _save(fig, path)
 
 
-def hiding_figure(path, series, bin_width) -> Path:
+def hiding_figure(path, series, bin_width, grains="free grains") -> Path:
     """fig10: per-grain hiding ratio against D/D50, one colour per run.
 
-    ``series``: (label, D/D50, hiding, bins) per run, free grains only;
-    ``bins`` as :func:`bedsim.analysis.binned_quartiles` returns.
+    ``series``: (label, D/D50, hiding, bins) per run, of the grains that
+    ``grains`` names in the legend and title (``"topmost grains"``, as in
+    the paper, or ``"free grains"``); ``bins`` as
+    :func:`bedsim.analysis.binned_quartiles` returns. The legend gives each
+    run's number of grains drawn (those with a finite hiding).
     """
     fig, ax = _figure()
     for i, (label, d_ratio, hiding, bins) in enumerate(series):
         c = _colour(i)
-        ax.scatter(d_ratio, hiding, s=12, color=c, alpha=0.45, lw=0, label=f"{label}: free grains")
+        n = int(np.count_nonzero(np.isfinite(d_ratio) & np.isfinite(hiding)))
+        ax.scatter(d_ratio, hiding, s=12, color=c, alpha=0.45, lw=0,
+                   label=f"{label}: {grains} (n = {n})")
         _quartile_bars(ax, bins, bin_width, c,
                        f"{label}: bin median, bars 25-75 % and bin ({bin_width:g} $D_{{50}}$)")
     ax.set_xlabel(D_RATIO)
     ax.set_ylabel(HIDING)
-    ax.set_title(f"Hiding against grain size: {names_title(s[0] for s in series)}")
+    ax.set_title(f"Hiding against grain size, {grains}: {names_title(s[0] for s in series)}")
     ax.legend(fontsize="small", framealpha=0.85)
     return _save(fig, path)
 

@@ -13,8 +13,9 @@ Per run (:func:`run_row`, one row of ``summary.csv``):
 - ``tau_star``: the run's Shields stress (Eq. 53), from its attribute;
 - forcing statistics over the frames, the fraction of free grains moving
   (states 1-3: saltating or rolling), the median hiding ratio
-  (U_r/U_0)^2 of the free grains, and the lag of the flux behind the
-  forcing (:func:`peak_lag`).
+  (U_r/U_0)^2 of the free grains and of the free grains at the top of the
+  bed (:func:`top_grains`), and the lag of the flux behind the forcing
+  (:func:`peak_lag`).
 
 Figures (PNG, written by :mod:`bedsim.figures`) compare the runs with the
 transport laws of :mod:`bedsim.transport_laws` and the flume data of
@@ -35,6 +36,7 @@ import xarray as xr
 import yaml
 
 from bedsim.analysis import sweep as sweeps
+from bedsim.analysis.surface import topmost_grains
 from bedsim.edge.errors import InputError
 from bedsim.io.netcdf import after_spin_up, check_complete
 
@@ -62,13 +64,14 @@ COLUMNS = (
     "n_moving_mean",         # free grains in states 1-3, mean over frames
     "fraction_moving_mean",  # the same over the number of free grains [1]
     "hiding_median",         # median hiding ratio (U_r/U_0)^2 of free grains [1]
+    "hiding_median_top",     # the same of the free grains at the top (top_grains) [1]
     "lag_s",                 # lag of the flux behind u_forcing (peak_lag) [s]
 )
 
 #: Columns that :func:`format_table` prints by default.
 TABLE_COLUMNS = ("name", "forcing_kind", "amplitude", "tau_star", "phi_s_mean", "q_mean_m2_s",
                  "u_mean_m_s", "u_std_m_s", "lag_s", "fraction_moving_mean", "hiding_median",
-                 "n_grains", "duration_s")
+                 "hiding_median_top", "n_grains", "duration_s")
 
 _RUN_VARIABLES = ("time", "diameter", "state", "u_forcing", "flux_time", "flux", "phi_s", "hiding")
 _RUN_ATTRIBUTES = ("d50", "tau_star", "config")
@@ -76,6 +79,10 @@ _TILT_VARIABLES = ("pocket_angle", "diameter")
 _MOVING_MAX_STATE = 3   # states 1 (saltating), 2, 3 (rolling) move; 4 rests, 5 locked
 _EDGE_TOLERANCE = 1e-9  # in bin widths: see binned_quartiles
 _MIN_OVERLAP = 3        # samples a correlation needs to mean anything
+_FRAME_SLACK = 1e-9     # s: frame times are whole steps, as the bin edges of after_spin_up
+#: ``analyze.fig10_grains``: the grains fig10 draws, as its legend names them.
+FIG10_GRAINS = {"top": "topmost grains", "free": "free grains"}
+_READ = dict(engine="netcdf4", decode_times=False, decode_timedelta=False)
 
 
 # --------------------------------------------------------------------------
@@ -93,7 +100,10 @@ class Summary(list):
     figures : list of pathlib.Path
         Every PNG written, in the order written.
     notes : list of str
-        One line for each optional figure that was not written, and why.
+        One line for each optional figure that was not written, and why,
+        and for each other thing to know: a partial run file taken, a sweep
+        member without its file, a run without grains at the top
+        (:func:`top_grains`).
     """
 
     def __init__(self, rows=(), *, csv=None, figures=(), notes=()):
@@ -113,7 +123,9 @@ class RunData:
     (n_bins,) [s] (end of each bin), [m2/s], [1]; ``forcing``: the
     ``forcing`` mapping of the stored case; ``spin_up`` [s]: the start the
     means leave out (the ``spin_up`` attribute; 0 for files written before
-    it existed).
+    it existed); ``length``, ``width`` [m]: the periodic box (the
+    ``domain_length``, ``domain_width`` attributes; NaN where missing). The
+    positions stay in the file: :func:`frame_positions` reads one frame.
     """
 
     file: str
@@ -132,6 +144,8 @@ class RunData:
     forcing: dict
     spin_up: float = 0.0
     config: dict | None = None  # the stored case (parsed YAML)
+    length: float = math.nan
+    width: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -157,8 +171,7 @@ def _open(path) -> xr.Dataset:
         raise InputError(name, None, "no such file")
     try:
         # time has units "s" without a reference date: keep it a float.
-        with xr.open_dataset(name, engine="netcdf4", decode_times=False,
-                             decode_timedelta=False) as ds:
+        with xr.open_dataset(name, **_READ) as ds:
             return ds.load()
     except (OSError, ValueError, RuntimeError):
         raise InputError(name, None, "cannot be read as NetCDF") from None
@@ -178,6 +191,10 @@ def _float_attr(ds, name, key):
         return float(ds.attrs[key])
     except (TypeError, ValueError):
         raise InputError(name, key, f"must be a number, got {ds.attrs[key]!r}") from None
+
+
+def _optional_float_attr(ds, name, key):
+    return _float_attr(ds, name, key) if key in ds.attrs else math.nan
 
 
 def _array(ds, var, dtype=float):
@@ -232,7 +249,25 @@ def load_run(path, allow_partial=False, notes=None) -> RunData:
         d50=_float_attr(ds, name, "d50"), tau_star=_float_attr(ds, name, "tau_star"),
         forcing=dict(case.get("forcing") or {}),
         spin_up=_float_attr(ds, name, "spin_up") if "spin_up" in ds.attrs else 0.0,
-        config=case)
+        config=case, length=_optional_float_attr(ds, name, "domain_length"),
+        width=_optional_float_attr(ds, name, "domain_width"))
+
+
+def frame_positions(run: RunData, index: int) -> np.ndarray | None:
+    """The centres (N, 3) [m] of frame ``index`` of a run file, x y z, or
+    None when the file has no ``x``, ``y`` or ``z`` (a hand-made file).
+
+    Only that frame is read: :class:`RunData` keeps no positions, since a
+    sweep holds every member's in memory at once.
+    """
+    try:
+        with xr.open_dataset(run.file, **_READ) as ds:
+            if any(v not in ds.variables for v in ("x", "y", "z")):
+                return None
+            frame = ds[["x", "y", "z"]].isel(time=index).load()
+    except (OSError, ValueError, RuntimeError):
+        raise InputError(run.file, None, "cannot be read as NetCDF") from None
+    return np.column_stack([np.asarray(frame[v].values, dtype=float) for v in ("x", "y", "z")])
 
 
 def load_tilt(path) -> TiltData:
@@ -436,12 +471,56 @@ def run_lag(run: RunData) -> float:
     return peak_lag(centres, run.flux, run.time, run.u_forcing, max_lag=max_lag)
 
 
-def run_row(run: RunData, spin_up: float | None = None) -> dict:
+def _spin_up(run: RunData, spin_up: float | None) -> float:
+    """The start [s] the analysis leaves out: ``spin_up`` when given, else the run's own."""
+    return run.spin_up if spin_up is None else float(spin_up)
+
+
+def analysis_frame(run: RunData, spin_up: float | None = None) -> int | None:
+    """Index of the first frame of the analysis window: the first frame at
+    or after ``time[0] + spin_up`` [s] (the run's own ``spin_up`` unless
+    given; within 1 ns counts as on it). None when the spin-up outlasts the
+    frames."""
+    later = np.flatnonzero(run.time >= run.time[0] + _spin_up(run, spin_up) - _FRAME_SLACK)
+    return int(later[0]) if later.size else None
+
+
+def top_grains(run: RunData, spin_up: float | None = None):
+    """The free grains at the top of the bed, over which Schmeeckle & Nelson
+    (2003) give the hiding of their Fig. 10: the topmost grains
+    (:func:`bedsim.analysis.surface.topmost_grains`: no higher grain over
+    the centre) of the first frame of the analysis window
+    (:func:`analysis_frame`, after the spin-up the means leave out), less
+    the fixed grains. Only the choice of grains comes from that frame: the
+    ``hiding`` of each is the file's time mean over every frame.
+
+    Returns
+    -------
+    mask : numpy.ndarray of bool, shape (n_particles,)
+        The grains; all False when ``why`` is not None.
+    why : str or None
+        None, or why no grain could be chosen: no frame after the spin-up,
+        or a file without positions or box size.
+    """
+    none = np.zeros(run.diameter.size, dtype=bool)
+    index = analysis_frame(run, spin_up)
+    if index is None:
+        return none, f"no frame after the spin-up of {_spin_up(run, spin_up):g} s"
+    pos = frame_positions(run, index) if np.isfinite(run.length * run.width) else None
+    if pos is None:
+        return none, "the file has no x, y, z or no domain_length, domain_width"
+    return topmost_grains(pos, run.diameter, run.length, run.width) & ~run.fixed, None
+
+
+def run_row(run: RunData, spin_up: float | None = None, top=None) -> dict:
     """One row of the summary table (keys :data:`COLUMNS`, plain Python
     numbers; NaN where undefined). The means leave out the run's own
-    ``spin_up`` unless ``spin_up`` [s] is given."""
+    ``spin_up`` unless ``spin_up`` [s] is given; ``top`` is the mask of
+    :func:`top_grains` for that spin-up, computed here when not given."""
     kind, amplitude, _period = _forcing_numbers(run.forcing)
-    spin_up = run.spin_up if spin_up is None else float(spin_up)
+    spin_up = _spin_up(run, spin_up)
+    if top is None:
+        top, _why = top_grains(run, spin_up)
     free = ~run.fixed
     n_free = int(np.count_nonzero(free))
     moving = (run.state <= _MOVING_MAX_STATE) & free[None, :]
@@ -467,6 +546,7 @@ def run_row(run: RunData, spin_up: float | None = None) -> dict:
         "n_moving_mean": n_moving,
         "fraction_moving_mean": n_moving / n_free if n_free else math.nan,
         "hiding_median": finite_median(run.hiding[free]),
+        "hiding_median_top": finite_median(run.hiding[top]),
         "lag_s": run_lag(run),
     }
 
@@ -573,16 +653,18 @@ def _output_dir(outdir) -> Path:
 
 
 def _run_figures(figs, out, runs, rows, labels, slugs, tau_c, bin_width, written, notes,
-                 points=None, title=None, shown=None):
-    """fig07 per run, fig08, fig10 and fig13; ``points`` are fig08's and
-    fig13's (label, row) pairs, by default one per run, and ``title`` their
-    title; ``shown`` the indices of the runs fig07 and fig10 draw (all by
-    default)."""
+                 fig10, points=None, title=None, shown=None):
+    """fig07 per run, fig08, fig10 and fig13; ``fig10`` is (the key of
+    :data:`FIG10_GRAINS`, one grain mask per run) for fig10; ``points`` are
+    fig08's and fig13's (label, row) pairs, by default one per run, and
+    ``title`` their title; ``shown`` the indices of the runs fig07 and fig10
+    draw (all by default)."""
     from bedsim.analysis.transport_laws import load_mpm_1948
 
+    grains, masks = fig10
     if shown is not None:
-        runs, rows, labels, slugs = ([seq[i] for i in shown] for seq in (runs, rows, labels,
-                                                                          slugs))
+        runs, rows, labels, slugs, masks = ([seq[i] for i in shown]
+                                            for seq in (runs, rows, labels, slugs, masks))
     for run, row, label, slug in zip(runs, rows, labels, slugs):
         written.append(figs.flux_figure(
             out / f"fig07_flux_{slug}.png", label, flux_bin_edges(run.flux_time, run.time[0]),
@@ -597,12 +679,12 @@ def _run_figures(figs, out, runs, rows, labels, slugs, tau_c, bin_width, written
     written.append(figs.phi_tau_figure(out / "fig08_phi_tau.png", fig08, tau_c, load_mpm_1948(),
                                        title))
     series = []
-    for run, label in zip(runs, labels):
-        free = ~run.fixed
-        d_ratio = run.diameter[free] / run.d50
-        series.append((label, d_ratio, run.hiding[free],
-                       binned_quartiles(d_ratio, run.hiding[free], bin_width)))
-    written.append(figs.hiding_figure(out / "fig10_hiding.png", series, bin_width))
+    for run, label, mask in zip(runs, labels, masks):
+        d_ratio = run.diameter[mask] / run.d50
+        series.append((label, d_ratio, run.hiding[mask],
+                       binned_quartiles(d_ratio, run.hiding[mask], bin_width)))
+    written.append(figs.hiding_figure(out / "fig10_hiding.png", series, bin_width,
+                                      FIG10_GRAINS[grains]))
     _amplitude_figure(figs, out, points, written, notes, title)
 
 
@@ -638,7 +720,7 @@ def _tilt_figures(figs, out, runs, labels, tilts, bin_width, written, notes):
 
 
 def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_width=0.5,
-            allow_partial=False, spin_up=None, sweep=None):
+            allow_partial=False, spin_up=None, sweep=None, fig10_grains="top"):
     """Summarise run files in a table and figures.
 
     Parameters
@@ -661,6 +743,10 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     spin_up : float, optional
         Start of each run [s] left out of its means, instead of the run's
         own ``flux.spin_up``.
+    fig10_grains : {"top", "free"}
+        The grains fig10 draws: ``top``, the free grains at the top of the
+        bed at the first frame after the spin-up (:func:`top_grains`), as in
+        the paper; ``free``, every free grain.
     sweep : (manifest path, swept keys, sweep name), optional
         Analyse the members of a sweep (:mod:`bedsim.analysis.sweep`)
         instead of ``runs``: ``summary.csv`` gains the member, the swept
@@ -681,7 +767,8 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     - ``fig07_flux_<name>.png``, one per run: flux and forcing against time;
     - ``fig08_phi_tau.png``, when runs are given: phi_s against tau* with
       the three laws and the Meyer-Peter & Mueller flume runs;
-    - ``fig10_hiding.png``, when runs are given: hiding against D/D50;
+    - ``fig10_hiding.png``, when runs are given: hiding against D/D50 of
+      the grains ``fig10_grains`` names;
     - ``fig11_pocket_angle.png``, when a tilt file is given;
     - ``fig12_hiding_pocket.png``, when a tilt file is given (``tilt_after``
       if both) and a run has the same grains (count and diameters): that
@@ -706,6 +793,9 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     bin_width = _option(bin_width, "bin_width", positive=True)
     if spin_up is not None:
         spin_up = _option(spin_up, "spin_up", positive=False)
+    if fig10_grains not in FIG10_GRAINS:
+        raise InputError(None, "fig10_grains",
+                         f"must be one of {', '.join(FIG10_GRAINS)}, got {fig10_grains!r}")
     partial_notes = []
     members = None
     if sweep is not None:
@@ -719,27 +809,35 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
         raise InputError(None, "runs", "no run or tilt file to analyse")
     run_data = [load_run(p, allow_partial, partial_notes) for p in runs]
     tilt_data = [(which, load_tilt(p)) for which, p in tilts]
+    labels, slugs = _labels(run_data)
+    written, notes = [], partial_notes
+    tops = []
+    for run, label in zip(run_data, labels):
+        top, why = top_grains(run, spin_up)
+        tops.append(top)
+        if why is not None:
+            notes.append(f"{label}: no grains at the top ({why}): hiding_median_top is NaN"
+                         + (", fig10 draws none" if fig10_grains == "top" else ""))
     out = _output_dir(outdir)
     remove_earlier_outputs(out)
 
     from bedsim.analysis import figures as figs  # matplotlib only when figures are drawn
 
-    rows = [run_row(r, spin_up) for r in run_data]
-    labels, slugs = _labels(run_data)
-    written, notes = [], partial_notes
+    rows = [run_row(r, spin_up, top) for r, top in zip(run_data, tops)]
     table_columns, points, title, shown = COLUMNS, None, None, None
     if members is not None:
         table_columns, points, title, shown = _sweep_tables(out, rows, members, run_data, keys,
                                                             name, written, notes)
     if run_data:
+        masks = tops if fig10_grains == "top" else [~r.fixed for r in run_data]
         _run_figures(figs, out, run_data, rows, labels, slugs, tau_c, bin_width, written, notes,
-                     points, title, shown)
+                     (fig10_grains, masks), points, title, shown)
     if tilt_data:
         _tilt_figures(figs, out, run_data, labels, tilt_data, bin_width, written, notes)
     else:
         notes.append("fig11, fig12 not written: no tilt file given")
     csv_path = write_summary(rows, out / SUMMARY_FILE, table_columns)
-    options = {"tau_c": tau_c, "bin_width": bin_width}
+    options = {"tau_c": tau_c, "bin_width": bin_width, "fig10_grains": fig10_grains}
     if spin_up is not None:
         options["spin_up"] = spin_up
     write_provenance(out / PROVENANCE_FILE, runs, tilts, options, [csv_path, *written])
@@ -805,7 +903,7 @@ def write_provenance(path, runs, tilts, options, outputs) -> Path:
     """``analysis.yaml``: how the folder was made: the bedsim version, the
     options, every input file with the name, seed and bedsim version it
     records, and the files written (no wall-clock time, so that the same
-    inputs give the same record)."""
+    inputs give the same record). Options are numbers, or text for a choice."""
     from bedsim import __version__
 
     def source(p, role):
@@ -817,7 +915,7 @@ def write_provenance(path, runs, tilts, options, outputs) -> Path:
 
     record = {
         "made_by": f"bedsim {__version__} (bedsim analyze)",
-        "options": {k: float(v) for k, v in options.items()},
+        "options": {k: v if isinstance(v, str) else float(v) for k, v in options.items()},
         "inputs": [source(p, "run") for p in runs] + [source(p, f"tilt_{w}") for w, p in tilts],
         "outputs": [Path(p).name for p in outputs],
     }

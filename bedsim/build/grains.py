@@ -25,6 +25,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtr, ndtri
 
+from bedsim.core.profile import size_by_volume
+
 
 def lognormal_parameters(mean, std):
     """``(mu_ln, sigma_ln)`` of ln D for a number-basis mean and std [m]."""
@@ -74,7 +76,4 @@ def median_by_number(diameters):
 def median_by_volume(diameters):
     """D50 by volume [m]: where the cumulative volume of grains sorted by size
     reaches one half, interpolated linearly between neighbouring grains."""
-    d = np.sort(np.asarray(diameters, dtype=float))
-    cum = np.cumsum(d**3)
-    cum /= cum[-1]
-    return float(np.interp(0.5, cum, d))
+    return size_by_volume(diameters, 0.5)

@@ -190,7 +190,9 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         d50 = meta["d50"]
         grains = Grains(pos=arrays["g_pos"], vel=arrays["g_vel"], diameter=arrays["diameter"],
                         fixed=arrays["fixed"])
-    sim = Simulation(case, grains, forcing, d50)
+    # a resumed run keeps the bed top of the grains it first started from
+    sim = Simulation(case, grains, forcing, d50,
+                     bed_top=None if saved is None else attrs.get("bed_top"))
     tau = shields(case, forcing, d50)
     scale = phi_scale(case, d50)
     if saved is None:
@@ -202,6 +204,7 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         attrs["momentum_unaccounted"] = float("nan")
         attrs["u_bar"] = float(forcing.u_bar)
         attrs["u_star"] = float(forcing.ustar)
+        attrs["bed_top"] = float(sim.bed_top)
         from_bed = bed_path if case.scene.particles is None else None
         attrs["input_files"] = input_files([from_bed, series_file(case)])
         attrs["grains_from"] = ("scene.particles" if case.scene.particles is not None

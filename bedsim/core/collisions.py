@@ -14,13 +14,87 @@ Between two moving grains (``collisions.moving: binary``) the impact is
 momentum-conserving for smooth spheres: the same law, with ``m`` the reduced
 mass ``m_i m_j / (m_i + m_j)`` and ``V_n`` the normal relative speed, and
 impulses shared with the masses ``M_n`` (added mass included).
+
+The restitution law (``collisions.law``, :func:`rebound_restitution`):
+
+- ``step`` (the paper): ``e`` above ``St_c``, no rebound below;
+- ``measured``: the fit of Legendre, Daniel & Guiraud (2005) to immersed
+  collisions, ``e = e_dry exp(-35 / St_L)`` with their Stokes number
+  ``St_L = (rho_s + rho_f / 2) V_n D / (9 mu)``, which is Eq. 45's with the
+  added mass in the grain's mass: ``St_L = St (rho_s + rho_f / 2) / rho_s``.
+  No rebound below ``St_L = 10``, where Joseph et al. (2001) saw none;
+  ``e_dry = collisions.restitution``.
+
+A tangential impulse at an impact on the bed (``collisions.friction``,
+:func:`friction_impulse`) is off by default.
+
+References: Legendre, D., Daniel, C. & Guiraud, P. (2005) Experimental
+study of a drop bouncing on a wall in a liquid. Phys. Fluids 17, 097105.
+Joseph, G.G., Zenit, R., Hunt, M.L. & Rosenwinkel, A.M. (2001) Particle-wall
+collisions in a viscous fluid. J. Fluid Mech. 433, 329-346.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from bedsim.core.jit import jit
+
+LAW_STEP = 0
+"""Restitution law code: the paper's step at the critical Stokes number."""
+
+LAW_MEASURED = 1
+"""Restitution law code: Legendre et al.'s (2005) exponential fit."""
+
+ST_NO_REBOUND = 10.0
+"""``St_L`` below which the measured law gives no rebound (Joseph et al. 2001)."""
+
+
+@jit
+def rebound_restitution(st, prm):
+    """The restitution of an impact at collision Stokes number ``st``
+    (Eq. 45, solid mass) under ``prm.law``; -1 when the grain does not
+    rebound (the impact is damped)."""
+    if prm.law == LAW_MEASURED:
+        st_l = st * (prm.rho_s + 0.5 * prm.rho_f) / prm.rho_s
+        if st_l < ST_NO_REBOUND:
+            return -1.0
+        return prm.restitution * math.exp(-35.0 / st_l)
+    if st > prm.st_crit:
+        return prm.restitution
+    return -1.0
+
+
+@jit
+def friction_impulse(vel, n, jn, m_n, m_s, mu_c, out):
+    """The tangential impulse [N s] of an impact with normal impulse ``jn``
+    [N s] on a grain of translational mass ``m_n`` and solid mass ``m_s``
+    [kg] moving at ``vel`` (3,) [m/s] (after the normal impulse) against an
+    obstacle at rest with normal ``n`` (3,), Coulomb coefficient ``mu_c``;
+    into ``out`` (3,), opposed to the tangential velocity.
+
+    Its size is ``min(mu_c jn, J_stick)``. ``J_stick`` stops the contact
+    point slipping: with the grain not spinning before the impact (the
+    model has no spin) the point's tangential speed ``|v_t|`` falls by
+    ``J (1/m_n + r^2 / I)`` with ``I = (2/5) m_s r^2``, so
+    ``J_stick = |v_t| / (1/m_n + 5 / (2 m_s))``: a grain that sticks keeps
+    ``1 - (1/m_n) / (1/m_n + 5/(2 m_s))`` of its tangential velocity (5/7
+    without added mass). The spin the impulse gives is not kept."""
+    vn = vel[0] * n[0] + vel[1] * n[1] + vel[2] * n[2]
+    vt = np.empty(3)
+    for q in range(3):
+        vt[q] = vel[q] - vn * n[q]
+    st = math.sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2])
+    for q in range(3):
+        out[q] = 0.0
+    if st == 0.0:
+        return 0.0
+    j = min(mu_c * jn, st / (1.0 / m_n + 2.5 / m_s))
+    for q in range(3):
+        out[q] = -j * vt[q] / st
+    return j
 
 
 @jit

@@ -11,8 +11,8 @@ where ``u0(tau)`` is the forcing at x = 0 as a function of *forcing time*
 the point x = L sees forcing time 0 and every point
 0 <= x <= L has a history from the first step on. ``u0`` is therefore sampled
 on forcing times [0, duration + lag] (plus one sample of margin) on a uniform
-grid ``tau_k = t0 + k dt`` and evaluated by linear interpolation, clamped at
-the ends.
+grid ``tau_k = t0 + k dt``, ``dt = forcing.sample_interval`` (not the run's
+time step), and evaluated by linear interpolation, clamped at the ends.
 
 Still water (``forcing.mean == 0``): no advection, ``u == 0`` everywhere,
 ``u_bar = lag = ustar = 0``; forcing time is then simply run time.
@@ -220,9 +220,12 @@ def _ar1(c, a):
 def make_forcing(case, sample_dt: float | None = None, series=None) -> Forcing:
     """Build the :class:`Forcing` of a validated case.
 
-    ``sample_dt`` [s] (default ``case.time.dt``) is the spacing of the samples,
-    which start at forcing time 0 and cover [0, time.duration + lag] plus one
-    sample of margin, ``lag = domain.length / u_bar``. Kinds
+    ``sample_dt`` [s] (default ``forcing.sample_interval``, 1 ms) is the
+    spacing of the samples, which start at forcing time 0 and cover
+    [0, time.duration + lag] plus one sample of margin,
+    ``lag = domain.length / u_bar``. It does not depend on ``time.dt``: runs
+    at any step (and the engine's stages between steps) interpolate the same
+    samples, so they see one and the same series. Kinds
     (``m = forcing.mean``, ``s = forcing.scale``):
 
     ``constant``
@@ -243,9 +246,10 @@ def make_forcing(case, sample_dt: float | None = None, series=None) -> Forcing:
         large intensity ``u0`` can be negative (flow reversal), as a Gaussian
         process allows. ``u_bar = s m`` (the nominal mean, not the sample mean).
         The realisation depends on the seed and on the sample grid only:
-        changing ``time.dt`` (or ``sample_dt``) gives a different realisation
-        with the same statistics; changing ``time.duration`` or the domain
-        length extends or shortens the same realisation.
+        changing ``time.dt`` leaves it as it is; changing
+        ``forcing.sample_interval`` (or ``sample_dt``) gives a different
+        realisation with the same statistics; changing ``time.duration`` or
+        the domain length extends or shortens the same realisation.
     ``series``
         the samples ``series = (t, u)`` read from ``forcing.file`` by
         :func:`bedsim.io.forcing_files.read_series` (which
@@ -271,7 +275,7 @@ def make_forcing(case, sample_dt: float | None = None, series=None) -> Forcing:
     f = case.forcing
     kind = f.kind
     scale = float(f.scale)
-    dt = float(case.time.dt if sample_dt is None else sample_dt)
+    dt = float(f.sample_interval if sample_dt is None else sample_dt)
     if not (dt > 0 and math.isfinite(dt)):
         raise ValueError(f"sample_dt must be a positive number, got {sample_dt!r}")
     length = float(case.domain.length)

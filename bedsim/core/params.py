@@ -10,7 +10,9 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
+from bedsim.core.collisions import LAW_MEASURED, LAW_STEP
 from bedsim.core.drag import CURVE_CONSTANT, CURVE_STANDARD
+from bedsim.core.profile import KAPPA
 
 C_M = 0.5
 """Added-mass coefficient of a sphere (Auton 1987)."""
@@ -31,8 +33,15 @@ Params = namedtuple("Params", [
     "wake_search",  # upstream search distance [m] = wake.search_d50 * D50
     "bury",         # 1: slices below a resting or fixed grain feel no flow (wake.buried)
     "noslip",       # 1: exact rolling on two supports, 0: the paper's 7/5
-    "restitution",  # e
-    "st_crit",      # critical collision Stokes number
+    "restitution",  # e (dry, with the measured law)
+    "st_crit",      # critical collision Stokes number (the step law)
+    "law",          # restitution law: LAW_STEP or LAW_MEASURED (bedsim.core.collisions)
+    "friction",     # Coulomb coefficient of the tangential impulse at impacts on the bed
+    "z_top",        # bed top [m] (bedsim.core.profile)
+    "z0",           # roughness length of the log profile [m]
+    "ustar_kappa",  # u* / kappa [m/s] of the log profile; 0: uniform
+    "lift_on",      # 1: lift from the top and bottom slices (Wiberg & Smith 1985)
+    "c_lift",       # lift coefficient C_L
     "binary",       # 1: binary collisions between moving grains, 0: refuse (revert)
     "tol",          # contact tolerance [m]
     "length", "width",  # periodic box [m]
@@ -48,10 +57,13 @@ Params = namedtuple("Params", [
 ])
 
 
-def make_params(case, *, d50, r_max, forcing, planted_sink=0.0):
+def make_params(case, *, d50, r_max, forcing, z_top=0.0, d84=None, planted_sink=0.0):
     """Engine parameters from a validated case, the bed's D50 [m], its largest
-    radius [m] and the sampled :class:`bedsim.forcing.Forcing`.
-    ``planted_sink`` is for the test of the momentum ledger only."""
+    radius [m], the sampled :class:`bedsim.forcing.Forcing`, and for
+    ``forcing.profile: log`` the bed top ``z_top`` [m] and D84 [m]
+    (:mod:`bedsim.core.profile`). ``planted_sink`` is for the test of the
+    momentum ledger only."""
+    log_profile = case.forcing.profile == "log"
     tilt = math.radians(case.gravity.tilt_deg)
     g = case.gravity.g
     phys = case.physics
@@ -73,7 +85,15 @@ def make_params(case, *, d50, r_max, forcing, planted_sink=0.0):
         bury=int(case.wake.buried == "sheltered"),
         noslip=int(case.rolling.two_supports == "no-slip"),
         restitution=case.collisions.restitution,
-        st_crit=case.collisions.critical_stokes,
+        st_crit=float(case.collisions.critical_stokes or 0.0),
+        law=LAW_MEASURED if case.collisions.law == "measured" else LAW_STEP,
+        friction=float(case.collisions.friction),
+        z_top=float(z_top),
+        z0=float(case.forcing.z0_d84 * (d84 if d84 is not None else d50)) if log_profile
+        else 1.0,
+        ustar_kappa=forcing.ustar / KAPPA if log_profile else 0.0,
+        lift_on=int(phys.lift and phys.drag),
+        c_lift=float(case.lift.coefficient),
         binary=int(case.collisions.moving == "binary"),
         tol=case.collisions.tolerance,
         length=case.domain.length,

@@ -83,6 +83,9 @@ Ledger = namedtuple("Ledger", [
     "stats",     # (N_COUNTERS,) int64 event counters, then phase cycle counters
     "impulse",   # (N_SOURCES, 3) float64 [N s] impulse of each source on the grains'
                  # momentum since the start (bedsim.core.step.momentum)
+    "impacts",   # (cap, 9) float64 the impact log (bedsim.core.step.impacts.log_impact);
+                 # cap 0: none kept
+    "n_impacts",  # (2,) int64 rows written since last taken, rows dropped (log full)
 ])
 """What a step accumulates for the driver."""
 

@@ -44,6 +44,7 @@ from bedsim.core.drag import drag_coefficient
 from bedsim.core.geometry import min_image
 from bedsim.core.jit import jit
 from bedsim.core.neighbours import axis_range, gather_box
+from bedsim.core.profile import increment
 from bedsim.core.state import RESTING
 
 UNSHADED = -1
@@ -274,31 +275,39 @@ def slice_wake(x, r, cand, nc, pos, radius, zeta, prm, fac, maker, ratio):
 
 
 @jit
-def _slice_velocity(u, u_bar, fac_k, maker_k, vel, wake_on):
-    """U_xr of one slice [m/s] (Eq. 3; 0 when buried)."""
+def _slice_velocity(u, u_bar, du, fac_k, maker_k, vel, wake_on):
+    """U_xr of one slice [m/s] (Eq. 3; 0 when buried), with the mean
+    velocity raised by ``du`` [m/s] (the log profile above the bed top,
+    :func:`bedsim.core.profile.increment`; 0 below it)."""
     if not wake_on or maker_k == UNSHADED:
-        return u
+        return u + du
     if is_buried(maker_k):
         return 0.0
     m = 1.0
-    if u > 0.0:
-        m = min(1.0, max(0.0, 1.0 - vel[maker_k, 0] / u))
-    return (u_bar * fac_k + (u - u_bar)) * m
+    if u + du > 0.0:
+        m = min(1.0, max(0.0, 1.0 - vel[maker_k, 0] / (u + du)))
+    return ((u_bar + du) * fac_k + (u - u_bar)) * m
 
 
 @jit
-def drag_force(u, v, r, fac, maker, vel, area, prm, force):
-    """Drag ``force`` (3,) [N] on a grain of radius ``r`` moving at ``v`` (3,)
-    in the local forcing velocity ``u`` [m/s], with the fluid, drag curve and
-    wake switch of ``prm``. Returns ``U_r^2`` (Eq. 4, the area-weighted mean
-    square of the slice velocities) [m2/s2]."""
+def drag_force(u, v, r, z, fac, maker, vel, area, zeta, prm, force):
+    """Fluid force ``force`` (3,) [N] on a grain of radius ``r`` with centre
+    height ``z`` [m] moving at ``v`` (3,) in the local forcing velocity ``u``
+    [m/s], with the fluid, drag curve, profile, lift and wake switch of
+    ``prm``: the drag, plus with ``physics.lift`` the lift
+    ``F_L = rho_f / 2 C_L pi r^2 (w_top^2 - w_bot^2)`` along z from the
+    downstream slip velocities ``w`` of the top and bottom slices (Wiberg &
+    Smith 1985 take them at the top and bottom of the grain; the slices'
+    centres lie within ``r / n`` of those). Returns ``U_r^2`` (Eq. 4, the
+    area-weighted mean square of the slice velocities) [m2/s2]."""
     rho_f, mu, u_bar, wake_on = prm.rho_f, prm.mu, prm.u_bar, prm.wake_on
     ns = area.shape[0]
     total = 0.0
     w2sum = 0.0
     ur2 = 0.0
     for k in range(ns):
-        uk = _slice_velocity(u, u_bar, fac[k], maker[k], vel, wake_on)
+        uk = _slice_velocity(u, u_bar, increment(z + r * zeta[k], prm), fac[k], maker[k], vel,
+                             wake_on)
         wx = uk - v[0]
         w2sum += (wx * wx + v[1] * v[1] + v[2] * v[2]) * area[k]
         ur2 += uk * uk * area[k]
@@ -309,11 +318,17 @@ def drag_force(u, v, r, fac, maker, vel, area, prm, force):
     force[0] = 0.0
     force[1] = 0.0
     force[2] = 0.0
+    w_bot = 0.0
     for k in range(ns):
-        uk = _slice_velocity(u, u_bar, fac[k], maker[k], vel, wake_on)
+        uk = _slice_velocity(u, u_bar, increment(z + r * zeta[k], prm), fac[k], maker[k], vel,
+                             wake_on)
         wx = uk - v[0]
         w = math.sqrt(wx * wx + v[1] * v[1] + v[2] * v[2])
         force[0] += coef * w * wx * area[k]
         force[1] -= coef * w * v[1] * area[k]
         force[2] -= coef * w * v[2] * area[k]
+        if k == 0:
+            w_bot = wx
+        if prm.lift_on and k == ns - 1 and ns > 1:
+            force[2] += 0.5 * rho_f * prm.c_lift * math.pi * r * r * (wx * wx - w_bot * w_bot)
     return ur2 / total

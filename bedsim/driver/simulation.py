@@ -35,6 +35,8 @@ from bedsim.core.drag import slice_areas
 from bedsim.core.forcing import Forcing
 from bedsim.core.neighbours import allocate, cell_size, fill
 from bedsim.core.params import make_params
+from bedsim.core.profile import bed_top as find_bed_top
+from bedsim.core.profile import size_by_volume
 from bedsim.core.records import Flow, GrainArrays, Grains, Grid, Ledger, Verdicts
 from bedsim.core.state import NONE, RESTING, STALE
 from bedsim.core.step import buffers, diagnostics, loop, momentum
@@ -83,13 +85,19 @@ class Simulation:
     d50 : float, median diameter by volume [m] (sets the wake search and tau*)
     planted_sink : float, for the momentum ledger's test only: the fraction of
         its velocity a grain loses, unbooked, at each binary impact (0)
+    impact_log : int, room for this many rows of the impact log between two
+        :meth:`take_impacts` (0: no log; it changes nothing else)
+    bed_top : float, the bed top of ``forcing.profile: log`` [m] (default:
+        :func:`bedsim.core.profile.bed_top` of these grains; a resumed run
+        passes the one of the grains it first started from)
 
     The arrays of :attr:`grains` and :attr:`verdicts` are also attributes
     (``pos``, ``vel``, ``state``, ...), the same objects.
     """
 
     def __init__(self, case, grains: Grains, forcing: Forcing, d50: float, *,
-                 planted_sink: float = 0.0):
+                 planted_sink: float = 0.0, impact_log: int = 0,
+                 bed_top: float | None = None):
         n = len(grains.diameter)
         self.case = case
         self.forcing = forcing
@@ -108,7 +116,13 @@ class Simulation:
             sup=np.full((n, 2), NONE, dtype=np.int64),
             xu=pos[:, 0].copy(),
         )
+        # the bed top of the log profile, fixed for the run from the grains it
+        # starts from (a resumed run starts from them too)
+        self.bed_top = (float(bed_top) if bed_top is not None else
+                        find_bed_top(pos, radius, case.domain.length, case.domain.width,
+                                     self.d50))
         self.prm = make_params(case, d50=self.d50, r_max=float(radius.max()), forcing=forcing,
+                               z_top=self.bed_top, d84=size_by_volume(2.0 * radius, 0.84),
                                planted_sink=planted_sink)
         area, zeta = slice_areas(case.wake.slices)
         self.flow = Flow(useries=forcing.u, zeta=zeta, area=area)
@@ -128,7 +142,9 @@ class Simulation:
         # event counters, then phase cycles; the impulse of each momentum source
         self.ledger = Ledger(crossing=np.zeros(1),
                              stats=np.zeros(diagnostics.N_COUNTERS, dtype=np.int64),
-                             impulse=np.zeros((momentum.N_SOURCES, 3)))
+                             impulse=np.zeros((momentum.N_SOURCES, 3)),
+                             impacts=np.zeros((int(impact_log), 9)),
+                             n_impacts=np.zeros(2, dtype=np.int64))
         self._p0 = self.momentum()
         self.ur2_sum = np.zeros(n)
         self.u02_sum = np.zeros(n)
@@ -321,6 +337,19 @@ class Simulation:
         return guards.first_fault(self.pos, self.vel, self.radius, self.state, self.sup,
                                   self.case.domain.length, self.case.domain.width,
                                   self.case.collisions.tolerance, self.step, self.time)
+
+    def take_impacts(self) -> np.ndarray:
+        """The impact log's rows since last taken (a copy, (n, 9); columns
+        of :data:`bedsim.analysis.saltation.IMPACT_COLUMNS`), and the log
+        emptied. Raises RuntimeError if rows were dropped (the log was
+        full: take them more often or make it larger)."""
+        n, dropped = int(self.ledger.n_impacts[0]), int(self.ledger.n_impacts[1])
+        if dropped:
+            raise RuntimeError(f"the impact log of {self.ledger.impacts.shape[0]} rows "
+                               f"dropped {dropped}")
+        rows = self.ledger.impacts[:n].copy()
+        self.ledger.n_impacts[0] = 0
+        return rows
 
     def take_crossing(self) -> float:
         """Net volume [m3] through x = L since the last call."""

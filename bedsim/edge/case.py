@@ -265,10 +265,25 @@ SCHEMA: tuple[Key, ...] = (
         gt=0),
     Key("forcing.ustar_ratio", "float", 0.17, "-", "Shear velocity over mean velocity, u*/u_bar.",
         gt=0),
+    Key("forcing.sample_interval", "float", 0.001, "s",
+        "Spacing of the forcing samples. The series is drawn (synthetic) or resampled "
+        "(series) on this grid whatever `time.dt`, and interpolated linearly at every time "
+        "the engine asks for, so runs at any step see one series.", gt=0),
+    Key("forcing.profile", "choice", "uniform", "-",
+        "Mean velocity above the bed top: `uniform` (the paper: the forcing at every height) "
+        "or `log` (a rough-wall log law added above the bed top).",
+        choices=("uniform", "log")),
+    Key("forcing.z0_d84", "float", 0.1, "-",
+        "Roughness length z0 of the log law in D84 (0.1: k_s = 3 D84 and z0 = k_s / 30).",
+        gt=0, when=("forcing.profile", ("log",))),
     Key("physics.drag", "bool", True, "-", "Model fluid drag."),
     Key("physics.buoyancy", "bool", True, "-", "Model buoyancy."),
     Key("physics.added_mass", "bool", True, "-", "Model added mass."),
     Key("physics.wake", "bool", True, "-", "Model wake shading by upstream grains."),
+    Key("physics.lift", "bool", False, "-",
+        "Model lift from the difference of the squared slip velocities at a grain's top and "
+        "bottom slices (Wiberg & Smith 1985)."),
+    Key("lift.coefficient", "float", 0.2, "-", "Lift coefficient C_L.", gt=0),
     Key("drag.curve", "choice", "standard", "-",
         "Drag coefficient: `standard` (a drag curve of Re) or `constant` (uses `drag.cd`).",
         choices=("standard", "constant")),
@@ -288,8 +303,16 @@ SCHEMA: tuple[Key, ...] = (
     Key("gravity.g", "float", 9.81, "m/s2", "Gravitational acceleration.", gt=0),
     Key("collisions.restitution", "float", 0.65, "-", "Dry coefficient of restitution.",
         ge=0, le=1),
+    Key("collisions.law", "choice", "step", "-",
+        "Restitution against the collision Stokes number: `step` (the paper: `restitution` "
+        "above `critical_stokes`, 0 below) or `measured` (Legendre et al. 2005: "
+        "restitution x exp(-35 / St), none below St = 10).", choices=("step", "measured")),
     Key("collisions.critical_stokes", "float", 105.0, "-",
-        "Stokes number below which collisions are fully damped.", ge=0),
+        "Stokes number below which collisions are fully damped.", ge=0,
+        when=("collisions.law", ("step",))),
+    Key("collisions.friction", "float", 0.0, "-",
+        "Coulomb friction coefficient of the tangential impulse when a grain in free flight "
+        "hits the bed, capped where the contact point would stop slipping (0: none).", ge=0),
     Key("collisions.moving", "choice", "binary", "-",
         "Collisions among moving grains: `binary` or `refuse` (the paper's rule).",
         choices=("binary", "refuse")),
@@ -359,6 +382,10 @@ TOOL_SCHEMAS: dict[str, tuple[Key, ...]] = {
         Key("analyze.tau_c", "float", 0.06, "-",
             "analyze: critical Shields stress of the Fernandez-Luque & van Beek curve.", gt=0),
         Key("analyze.bin_width", "float", 0.5, "-", "analyze: width of the D/D50 bins.", gt=0),
+        Key("analyze.fig10_grains", "choice", "top", "-",
+            "analyze: the grains of fig10, `top` (the free grains at the top of the bed at the "
+            "first frame after the spin-up, as in the paper) or `free` (every free grain).",
+            choices=("top", "free")),
         Key("analyze.spin_up", "float", None, "s",
             "analyze: start of each run left out of its means (default: the run's own "
             "`flux.spin_up`).", ge=0),
@@ -476,6 +503,7 @@ class Case:
     bed: Any
     forcing: Any
     physics: Any
+    lift: Any
     drag: Any
     wake: Any
     rolling: Any

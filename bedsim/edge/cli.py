@@ -326,16 +326,20 @@ def tilt_cmd(input_file, output, frame, method, step_deg, sets, allow_partial, q
 @click.option("--bin-width", type=float, default=None, help="Width of the D/D50 bins (0.5).")
 @click.option("--spin-up", type=float, default=None,
               help="Start of each run left out of its means [s] (default: the run's own).")
+@click.option("--fig10-grains", type=click.Choice(["top", "free"]), default=None,
+              help="Grains of fig10: top (at the top of the bed after the spin-up, default) "
+                   "or free (every free grain).")
 @_set_option
 @_partial_option
 @_quiet_option
-def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, spin_up, sets,
-                allow_partial, quiet):
+def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, spin_up,
+                fig10_grains, sets, allow_partial, quiet):
     """Summary table (printed and summary.csv) and the paper's figures
     from run and tilt files, or from the members of a sweep (SWEEP.yaml)."""
     try:
         given = _option_sets("analyze", tilt_before=tilt_before, tilt_after=tilt_after,
-                             tau_c=tau_c, bin_width=bin_width, spin_up=spin_up)
+                             tau_c=tau_c, bin_width=bin_width, spin_up=spin_up,
+                             fig10_grains=fig10_grains)
         sweep = _sweep_of(inputs, sets)
         if sweep is not None:
             from bedsim.edge.case import tool_options
@@ -350,7 +354,8 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, spin_
 
         summary = analyze(runs, out, tilt_before=opts.tilt_before,
                           tilt_after=opts.tilt_after, tau_c=opts.tau_c, bin_width=opts.bin_width,
-                          allow_partial=allow_partial, spin_up=opts.spin_up, sweep=swept)
+                          allow_partial=allow_partial, spin_up=opts.spin_up, sweep=swept,
+                          fig10_grains=opts.fig10_grains)
     except InputError as err:
         _fail(err)
     click.echo(format_table(summary))

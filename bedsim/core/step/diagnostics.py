@@ -117,7 +117,8 @@ def sample_hiding(t, g, grid, flow, prm, ur2_sum, u02_sum, old, was_static, buri
             if scr.fault[0] != 0:
                 return BUFFER_OVERFLOW, scr.fault
         wake_factors(pos[i], radius[i], wc, nwc, g, flow, prm, scr.fac, scr.mk, scr.rt)
-        ur2 = drag_force(u, g.vel[i], radius[i], scr.fac, scr.mk, g.vel, flow.area, prm, force)
+        ur2 = drag_force(u, g.vel[i], radius[i], g.pos[i, 2], scr.fac, scr.mk, g.vel,
+                         flow.area, flow.zeta, prm, force)
         ur2_sum[i] += ur2
     for i in range(n):
         for q in range(3):

@@ -52,13 +52,15 @@ def wake_factors(x, r, wc, nwc, g, flow, prm, fac, mk, rt):
 
 
 @jit
-def drag_and_weight(i, u, v, fac, mk, g, flow, prm, force):
-    """Drag on the slices (when switched on) plus the weight [N] of grain
-    ``i`` moving at ``v`` [m/s] in local velocity ``u`` [m/s], into ``force``
-    (3,); returns ``U_r^2`` [m2/s2] (Eq. 4)."""
+def drag_and_weight(i, u, v, z, fac, mk, g, flow, prm, force):
+    """Drag on the slices (with lift, when switched on) plus the weight [N]
+    of grain ``i`` at height ``z`` [m] moving at ``v`` [m/s] in local
+    velocity ``u`` [m/s], into ``force`` (3,); returns ``U_r^2`` [m2/s2]
+    (Eq. 4)."""
     ur2 = u * u
     if prm.drag_on:
-        ur2 = drag_force(u, v, g.radius[i], fac, mk, g.vel, flow.area, prm, force)
+        ur2 = drag_force(u, v, g.radius[i], z, fac, mk, g.vel, flow.area, flow.zeta, prm,
+                         force)
     else:
         force[0] = 0.0
         force[1] = 0.0
@@ -78,7 +80,7 @@ def grain_force(i, x, v, t, nwc, g, flow, prm, scr, force):
     u = local_velocity(x, t, flow.useries, prm)
     if prm.drag_on:
         wake_factors(x, g.radius[i], scr.wc, nwc, g, flow, prm, scr.fac, scr.mk, scr.rt)
-    return u, drag_and_weight(i, u, v, scr.fac, scr.mk, g, flow, prm, force)
+    return u, drag_and_weight(i, u, v, x[2], scr.fac, scr.mk, g, flow, prm, force)
 
 
 @jit

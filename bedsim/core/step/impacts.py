@@ -14,7 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from bedsim.core.collisions import binary_impact, impact_on_rest, reduced, stokes_number
+from bedsim.core.collisions import (
+    binary_impact,
+    friction_impulse,
+    impact_on_rest,
+    rebound_restitution,
+    reduced,
+    stokes_number,
+)
 from bedsim.core.geometry import surface_gap
 from bedsim.core.jit import jit
 from bedsim.core.motion import remove_normal_velocity, support_normal
@@ -83,6 +90,45 @@ def add_partner(j, partners, n_partners):
 
 
 @jit
+def log_impact(led, tt, i, j, x0, vn, rebound, k):
+    """One row of the impact log (``led.impacts``, columns of
+    :data:`bedsim.analysis.saltation.IMPACT_COLUMNS`), when it has room:
+    time [s], grain, what it hit, centre [m], approach speed [m/s], rebound,
+    supports. A full log counts what it drops in ``led.n_impacts[1]``."""
+    cap = led.impacts.shape[0]
+    if cap == 0:
+        return
+    n = led.n_impacts[0]
+    if n >= cap:
+        led.n_impacts[1] += 1
+        return
+    row = led.impacts[n]
+    row[0] = tt
+    row[1] = i
+    row[2] = j
+    row[3] = x0[0]
+    row[4] = x0[1]
+    row[5] = x0[2]
+    row[6] = vn
+    row[7] = 1.0 if rebound else 0.0
+    row[8] = k
+    led.n_impacts[0] = n + 1
+
+
+@jit
+def tangential_impact(v0, n_c, jn, m_n, m_s, prm, scr):
+    """Apply and book the friction impulse of an impact on the bed with
+    normal impulse ``jn`` [N s] (:func:`bedsim.core.collisions.friction_impulse`)."""
+    jt = scr.work[11]
+    size = friction_impulse(v0, n_c, jn, m_n, m_s, prm.friction, jt)
+    if size == 0.0:
+        return
+    for q in range(3):
+        v0[q] += jt[q] / m_n
+    book_contact_impulse(scr.pend, SRC_IMPACT_REST, m_s, m_n, size, jt / size)
+
+
+@jit
 def _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w):
     """Impact of moving grain ``i`` on resting or fixed grain ``j`` or the
     floor. Returns ``(outcome, n_partners, contacts)``."""
@@ -92,14 +138,19 @@ def _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w):
     m_n = normal_mass(i, g.vol, prm)
     vn = -(v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2])
     st = stokes_number(m_s, vn, prm.mu, reduced(r, rj))
-    if k == 0 and st > prm.st_crit:
-        app = impact_on_rest(v0, n_c, prm.restitution)
-        book_contact_impulse(scr.pend, SRC_IMPACT_REST, m_s, m_n,
-                             m_n * (1.0 + prm.restitution) * app, n_c)
+    e = rebound_restitution(st, prm)
+    log_impact(w.ledger, tt, i, j, x0, vn, k == 0 and e >= 0.0, k)
+    if k == 0 and e >= 0.0:
+        app = impact_on_rest(v0, n_c, e)
+        book_contact_impulse(scr.pend, SRC_IMPACT_REST, m_s, m_n, m_n * (1.0 + e) * app, n_c)
+        if prm.friction > 0.0:
+            tangential_impact(v0, n_c, m_n * (1.0 + e) * app, m_n, m_s, prm, scr)
         stats[STAT_REBOUNDS] += 1
         return REBOUND, n_partners, 0
     app = impact_on_rest(v0, n_c, 0.0)
     book_contact_impulse(scr.pend, SRC_IMPACT_REST, m_s, m_n, m_n * app, n_c)
+    if k == 0 and prm.friction > 0.0:
+        tangential_impact(v0, n_c, m_n * app, m_n, m_s, prm, scr)
     stats[STAT_DAMPED] += 1
     if j != FLOOR:
         n_partners = add_partner(j, partners, n_partners)
@@ -132,7 +183,7 @@ def _binary(i, j, v0, n_c, rj, w):
     vj = vel[j].copy()
     vn = -((v0[0] - vj[0]) * n_c[0] + (v0[1] - vj[1]) * n_c[1] + (v0[2] - vj[2]) * n_c[2])
     st = stokes_number(reduced(ms_i, ms_j), vn, prm.mu, reduced(r, rj))
-    e_eff = prm.restitution if st > prm.st_crit else 0.0
+    e_eff = max(0.0, rebound_restitution(st, prm))
     app = binary_impact(v0, vj, n_c, mi, mj, e_eff)
     # one contact impulse, on i along n_c and on j against it
     jn = (1.0 + e_eff) * app * mi * mj / (mi + mj)

@@ -48,7 +48,7 @@ def load_is_balanced(force, nrm, k, lam):
 def rest_force(i, u, g, flow, prm, fac, mk, force):
     """Force on resting grain ``i`` [N] at local velocity ``u`` [m/s], given
     its slice factors: the drag of the shaded slices plus the weight."""
-    drag_and_weight(i, u, np.zeros(3), fac, mk, g, flow, prm, force)
+    drag_and_weight(i, u, np.zeros(3), g.pos[i, 2], fac, mk, g, flow, prm, force)
 
 
 @jit
