@@ -17,6 +17,10 @@
 #               still water, tilt tests before and after, analysis into
 #               docs/figures/paper_mixed, and the tilt test of a dynamically
 #               built bed (about 4 minutes on one core)
+#   make validate-saltation  one grain saltating over a fixed bed against
+#               Sklar & Dietrich (2004), every combination of forcing.profile,
+#               physics.lift and collisions.law (benchmarks/saltation.md; about
+#               5 minutes, resumable)
 
 PYTHON ?= python3
 VENV   ?= .venv

@@ -1,5 +1,6 @@
 """Flow forcing: kinds, frozen-turbulence advection, the time origin, series
-files, the synthetic Ornstein-Uhlenbeck statistics and the compiled sampler."""
+files, the synthetic series' statistics (Ornstein-Uhlenbeck and von Karman,
+``intensity: auto``) and the compiled sampler."""
 
 from __future__ import annotations
 
@@ -7,10 +8,18 @@ import math
 
 import numpy as np
 import pytest
-from scipy import integrate, signal
+from scipy import integrate, signal, special
 
 from bedsim.commands.run import load_forcing as make_forcing
-from bedsim.core.forcing import Forcing, sample, sample_at
+from bedsim.core import rng
+from bedsim.core.forcing import (
+    NEZU_NAKAGAWA_BED,
+    VON_KARMAN_A,
+    Forcing,
+    sample,
+    sample_at,
+    von_karman_spectrum,
+)
 from bedsim.edge.case import case_from_text
 from bedsim.edge.errors import InputError
 
@@ -456,3 +465,300 @@ def test_a_series_file_is_resampled_onto_the_same_grid_at_every_step(tmp_path):
 def test_a_bad_sample_interval_names_the_key(tmp_path, bad):
     with pytest.raises(InputError, match="forcing.sample_interval"):
         make_case(tmp_path, SYN[:-1] + f", sample_interval: {bad}}}")
+
+
+# --------------------------------------------------------------------------
+# forcing.intensity: auto (Nezu & Nakagawa 1993 at the bed)
+# --------------------------------------------------------------------------
+
+SYN_AUTO = "{kind: synthetic, mean: 0.7, intensity: auto, integral_time: 0.1"
+
+
+@pytest.mark.parametrize("extra, ratio", [("", 0.17), (", ustar_ratio: 0.1", 0.1),
+                                          (", ustar_ratio: 0.25, scale: 2.0", 0.25)])
+def test_intensity_auto_is_2_30_times_the_ustar_ratio(tmp_path, extra, ratio):
+    f = make_forcing(make_case(tmp_path, SYN_AUTO + extra + "}"))
+    assert NEZU_NAKAGAWA_BED == 2.30
+    assert f.intensity == 2.30 * ratio  # u'/u* = 2.30 at z/h -> 0, u* = ratio u_bar
+    assert f.ustar == pytest.approx(ratio * f.u_bar, rel=1e-15)
+    if not extra:
+        assert f.intensity == pytest.approx(0.391, rel=1e-12)  # the default ratio 0.17
+    # auto changes nothing but the intensity: the same series as the number it resolves to
+    g = make_forcing(make_case(tmp_path, SYN_AUTO.replace("auto", repr(2.30 * ratio))
+                               + extra + "}"))
+    assert np.array_equal(f.u, g.u) and g.intensity == f.intensity
+
+
+def test_the_intensity_used_is_recorded(tmp_path):
+    # a number is used as given, the other kinds have none (NaN), still water keeps it
+    assert make_forcing(make_case(tmp_path, SYN)).intensity == 0.29
+    for kind in ("{kind: constant, mean: 0.5}", SIN):
+        assert math.isnan(make_forcing(make_case(tmp_path, kind)).intensity)
+    still = "{kind: synthetic, mean: 0.0, intensity: auto}"
+    assert make_forcing(make_case(tmp_path, still)).intensity == 2.30 * 0.17
+
+
+def test_the_run_file_states_the_intensity_used(tmp_path):
+    import netCDF4
+
+    from bedsim.commands.run import execute
+
+    text = ("domain: {length: 0.06, width: 0.04}\n"
+            "scene: {particles: [{x: 0.03, y: 0.02, z: 0.0025, diameter: 0.005, fixed: true}]}\n"
+            "forcing: {kind: synthetic, mean: 0.5, intensity: auto, ustar_ratio: 0.2}\n"
+            "time: {dt: 1.0e-3, duration: 0.002, output_interval: 1.0e-3}\n")
+    execute(case_from_text(text, base_dir=str(tmp_path)), str(tmp_path / "r.nc"))
+    with netCDF4.Dataset(tmp_path / "r.nc") as ds:
+        assert float(ds.getncattr("forcing_intensity")) == 2.30 * 0.2
+        assert float(ds.getncattr("u_star")) == pytest.approx(0.2 * 0.5, rel=1e-15)
+        assert "intensity: auto" in ds.getncattr("config")  # the case keeps the word
+
+
+def test_intensity_auto_sets_the_sample_std(tmp_path):
+    # The Ornstein-Uhlenbeck record of test_synthetic_mean_and_std (5000 integral
+    # times) with auto: std / mean = 0.391 within 4 SE, SE(s) = sigma sqrt(T / (2 t_rec))
+    # = 1 % of sigma; the paper's 0.29 would be 26 % off.
+    case = make_case(tmp_path, f"{{kind: synthetic, mean: {MEAN}, intensity: auto, "
+                               f"integral_time: {T_INT}}}", duration=N_INT * T_INT, seed=3)
+    f = make_forcing(case, sample_dt=DT_SYN)
+    sigma = 2.30 * 0.17 * MEAN
+    se_std = sigma * math.sqrt(T_INT / (2 * f.t_end))
+    assert abs(np.std(f.u) - sigma) < 4 * se_std
+    assert abs(np.std(f.u) - INTENSITY * MEAN) > 20 * se_std
+
+
+@pytest.mark.parametrize("bad", ["fast", -1, "-0.1", "Auto", "true", "[0.3]"])
+def test_a_bad_intensity_names_the_key(tmp_path, bad):
+    with pytest.raises(InputError) as err:
+        make_case(tmp_path, SYN[:-1].replace("intensity: 0.29", f"intensity: {bad}") + "}")
+    assert err.value.key == "forcing.intensity"
+    assert "forcing.intensity" in str(err.value) and "auto" in err.value.message
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("forcing, key", [
+    ("{kind: constant, mean: 0.5, intensity: auto}", "forcing.intensity"),
+    ("{kind: sinusoid, mean: 0.5, spectrum: vonkarman}", "forcing.spectrum"),
+    ("{kind: series, file: s.csv, spectrum: exponential}", "forcing.spectrum"),
+    ("{kind: series, file: s.csv, intensity: auto}", "forcing.intensity"),
+    ("{kind: synthetic, mean: 0.5, spectrum: kolmogorov}", "forcing.spectrum"),
+])
+def test_intensity_and_spectrum_belong_to_the_synthetic_kind(tmp_path, forcing, key):
+    write_csv(tmp_path / "s.csv", T_FILE, U_FILE)
+    with pytest.raises(InputError) as err:
+        make_case(tmp_path, forcing)
+    assert err.value.key == key
+
+
+def test_series_files_are_unchanged_by_the_synthetic_keys(tmp_path):
+    write_csv(tmp_path / "s.csv", T_FILE, U_FILE)
+    case = series_case(tmp_path, "s.csv")
+    assert case.forcing.intensity is None and case.forcing.spectrum is None
+    f = make_forcing(case)
+    assert math.isnan(f.intensity)
+    np.testing.assert_allclose(f.sample(T_FILE[:3] - T_FILE[0]), U_FILE[:3], atol=1e-12)
+
+
+@pytest.mark.parametrize("forcing", [SYN_AUTO + "}", SYN_AUTO + ", spectrum: vonkarman}",
+                                     SYN[:-1] + ", spectrum: exponential}"])
+def test_the_case_round_trips_auto_and_the_spectrum(tmp_path, forcing):
+    case = make_case(tmp_path, forcing)
+    again = case_from_text(case.to_yaml())
+    assert again == case and again.to_yaml() == case.to_yaml()
+    assert (case.forcing.intensity == "auto") == ("auto" in forcing)
+    assert case.forcing.spectrum == ("vonkarman" if "vonkarman" in forcing else "exponential")
+
+
+# --------------------------------------------------------------------------
+# forcing.spectrum: exponential (the default) is the series it always was
+# --------------------------------------------------------------------------
+
+def test_the_exponential_default_is_bit_identical(tmp_path):
+    default = make_forcing(make_case(tmp_path, SYN, duration=2.0, seed=4))
+    named = make_forcing(make_case(tmp_path, SYN[:-1] + ", spectrum: exponential}",
+                                   duration=2.0, seed=4))
+    assert np.array_equal(default.u, named.u)
+    # the code path before forcing.spectrum existed, written out: x_0 = z_0,
+    # x_k = sqrt(1 - a^2) z_k + a x_{k-1}, a = exp(-dt / T), u = s (m + i m x)
+    n, a = len(default.u), math.exp(-1e-3 / 0.1)
+    z = rng.stream(4, "forcing").standard_normal(n)
+    c = math.sqrt(1 - a * a) * z
+    x = np.empty(n)
+    x[0] = z[0]
+    for k in range(1, n):
+        x[k] = c[k] + a * x[k - 1]
+    assert np.array_equal(default.u, 1.0 * (0.7 + 0.29 * 0.7 * x))
+
+
+def test_the_shipped_synthetic_case_keeps_its_series():
+    # configs/paper_mixed.yaml (seed 1): samples of the series recorded before
+    # forcing.spectrum and intensity: auto existed (tests/test_golden.py runs it)
+    from pathlib import Path
+
+    from bedsim.edge.case import load_case
+
+    case = load_case(Path(__file__).resolve().parent.parent / "configs" / "paper_mixed.yaml")
+    f = make_forcing(case)
+    assert len(f.u) == 5288 and f.intensity == 0.29
+    np.testing.assert_allclose(f.u[[0, 1, 1000, 5287]],
+                               [0.9928042857729216, 0.9644641991345527, 0.7508979589658261,
+                                0.45807973128359314], rtol=1e-12)
+
+
+# --------------------------------------------------------------------------
+# forcing.spectrum: vonkarman
+# --------------------------------------------------------------------------
+
+def test_the_von_karman_constant_makes_a_unit_variance_spectrum():
+    T = 0.1
+    assert VON_KARMAN_A == 70.8
+    assert von_karman_spectrum(0.0, T) == pytest.approx(4 * T, rel=1e-15)  # integral time T
+    area, err = integrate.quad(lambda f: von_karman_spectrum(f, T), 0, math.inf, limit=200)
+    assert err < 1e-8
+    assert area == pytest.approx(1.0, abs=2e-4)  # 0.99986
+    # closed form: int_0^inf 4 T (1 + a (f T)^2)^(-5/6) df = 2 sqrt(pi) G(1/3) / (G(5/6) sqrt(a)),
+    # so a = (2 sqrt(pi) G(1/3) / G(5/6))^2 = 70.780 gives exactly 1; 70.8 is it rounded
+    exact = (2 * math.sqrt(math.pi) * special.gamma(1 / 3) / special.gamma(5 / 6)) ** 2
+    assert exact == pytest.approx(70.78, abs=5e-3) and round(exact, 1) == VON_KARMAN_A
+    # a constant 1 % off would miss the integral by 0.5 %, which the check above sees
+    area_off, _ = integrate.quad(lambda f: 4 * T / (1 + 1.01 * exact * (f * T) ** 2) ** (5 / 6),
+                                 0, math.inf, limit=200)
+    assert abs(area_off - 1) > 2e-3
+    # and the inertial range: d ln S / d ln f -> -5/3 above f ~ 1 / T
+    f = np.array([10.0, 20.0]) / T
+    slope = np.diff(np.log(von_karman_spectrum(f, T))) / np.diff(np.log(f))
+    assert slope[0] == pytest.approx(-5 / 3, abs=1e-3)
+
+
+def rho_von_karman(tau, T):
+    """Autocorrelation of the von Karman spectrum (its cosine transform):
+    ``2^(2/3) / Gamma(1/3) s^(1/3) K_(1/3)(s)``, ``s = 2 pi |tau| / (sqrt(70.8) T)``."""
+    s = 2 * np.pi * np.abs(np.asarray(tau, dtype=float)) / (math.sqrt(VON_KARMAN_A) * T)
+    out = np.ones_like(s)
+    pos = s > 0
+    out[pos] = 2 ** (2 / 3) / special.gamma(1 / 3) * s[pos] ** (1 / 3) * special.kv(1 / 3, s[pos])
+    return out
+
+
+VK_T = 0.1                  # integral time, s
+VK_DT = VK_T / 200          # 0.5 ms: the inertial range 5/T..1/(10 dt) spans 50-200 Hz
+VK_N_INT = 6000             # record length in integral times -> 1.2e6 samples
+
+
+@pytest.fixture(scope="module")
+def von_karman(tmp_path_factory):
+    case = make_case(tmp_path_factory.mktemp("vk"),
+                     f"{{kind: synthetic, mean: {MEAN}, intensity: {INTENSITY}, "
+                     f"integral_time: {VK_T}, spectrum: vonkarman, sample_interval: {VK_DT}}}",
+                     duration=VK_N_INT * VK_T, seed=3)
+    f = make_forcing(case)
+    x = (np.array(f.u) - f.u_bar) / (INTENSITY * f.u_bar)  # the unit-variance series
+    return f, x
+
+
+def test_von_karman_mean_and_unit_variance(von_karman):
+    f, x = von_karman
+    assert f.dt == VK_DT and f.u_bar == MEAN and f.intensity == INTENSITY
+    t_rec = f.t_end
+    # Var(mean) = S(0) / (2 t_rec) = 2 T / t_rec; Var(s^2) = 2 int rho^2 / t_rec with
+    # int_-inf^inf rho^2 = (1/2) int_0^inf S^2 df = 0.866 T here (T for the OU process),
+    # so SE(s) = sqrt(0.866 T / (2 t_rec)) = 0.85 %. Tolerance 4 SE.
+    int_rho2 = 0.5 * integrate.quad(lambda fr: von_karman_spectrum(fr, VK_T) ** 2, 0,
+                                    math.inf, limit=200)[0]
+    assert int_rho2 == pytest.approx(0.866 * VK_T, rel=1e-3)
+    se_mean = math.sqrt(2 * VK_T / t_rec)
+    se_std = math.sqrt(int_rho2 / (2 * t_rec))
+    assert abs(x.mean()) < 4 * se_mean
+    assert abs(x.std() - 1) < 4 * se_std
+    assert 4 * se_std < 0.05  # tight enough to see a variance 10 % off
+
+
+def test_von_karman_integral_time_and_autocorrelation(von_karman):
+    f, x = von_karman
+    n = len(x)
+    xc = x - x.mean()
+    spec = np.fft.rfft(xc, 2 * n)  # zero-padded: the linear, not the circular, correlation
+    r = np.fft.irfft(np.abs(spec) ** 2)[:round(20 * VK_T / f.dt)]
+    rho = r / r[0]
+    zero = int(np.argmax(rho <= 0))
+    assert zero > 0
+    t_int = integrate.trapezoid(rho[:zero + 1], dx=f.dt)
+    # The integral to the first zero (here at 4-10 T) has a relative SE of about
+    # sqrt(2 tau_zero / t_rec) ~ 5 % (seeds 0-7 gave 0.90-1.05 T), and the normalisation
+    # of the variance above Nyquist raises it by 0.8 %: tolerance 15 %, 3 SE.
+    assert t_int == pytest.approx(VK_T, rel=0.15)
+    # Its shape is von Karman's, s^(1/3) K_1/3(s), not exp(-tau / T): the sample
+    # autocorrelation has SE ~ sqrt(0.87 T / t_rec) = 1.2 % per lag.
+    k = np.arange(1, round(2 * VK_T / f.dt) + 1)
+    tau = k * f.dt
+    assert np.max(np.abs(rho[k] - rho_von_karman(tau, VK_T))) < 0.04
+    assert np.max(np.abs(rho[k] - np.exp(-tau / VK_T))) > 0.06
+
+
+def test_von_karman_welch_spectrum_and_inertial_range(von_karman, tmp_path):
+    f, x = von_karman
+    fr, p = signal.welch(x, fs=1 / f.dt, nperseg=8192)  # ~290 Hann segments, 50 % overlap
+
+    def ratios(T):
+        return np.array([np.mean(p[sel] / von_karman_spectrum(fr[sel], T))
+                         for sel in ((fr >= a / VK_T) & (fr < b / VK_T)
+                                     for a, b in zip(edges[:-1], edges[1:]))])
+
+    # Bands in f T up to 1 / (10 dt) = 20 / T, five times below Nyquist. One Welch bin
+    # has relative SE ~ 1/sqrt(0.95 x 290) = 6 %; a band of nb bins ~6 % sqrt(1.5 / nb):
+    # 4 bins in the lowest band (3.7 %: tolerance 15 %), 16 or more in the others
+    # (<= 1.8 %: tolerance 8 %). The spectrum on the grid is S / (1 - eps), eps = 0.8 %
+    # the variance above Nyquist (forcing.von_karman_series), well inside both.
+    edges = np.array([0.02, 0.1, 0.5, 2.0, 5.0, 20.0])
+    r = ratios(VK_T)
+    assert abs(r[0] - 1) < 0.15, r
+    assert np.all(np.abs(r[1:] - 1) < 0.08), r
+    # ... and the test can tell another integral time apart
+    for wrong in (0.5 * VK_T, 2 * VK_T):
+        assert np.any(np.abs(ratios(wrong) - 1) > 0.15)
+    # -5/3 inertial range: log-log fit between 5 / T and 1 / (10 dt) (615 bins; the slope's
+    # SE is ~0.01 and the formula's own local slope there is -1.666 to -1.667)
+    sel = (fr >= 5 / VK_T) & (fr <= 1 / (10 * f.dt))
+    slope = np.polyfit(np.log(fr[sel]), np.log(p[sel]), 1)[0]
+    assert slope == pytest.approx(-5 / 3, abs=0.15)
+    # the Ornstein-Uhlenbeck series of the same T falls as f^-2 there
+    ou = make_forcing(make_case(
+        tmp_path, f"{{kind: synthetic, mean: {MEAN}, intensity: {INTENSITY}, "
+                  f"integral_time: {VK_T}, sample_interval: {VK_DT}}}", duration=600 * VK_T))
+    fo, po = signal.welch(ou.u, fs=1 / ou.dt, nperseg=8192)
+    so = (fo >= 5 / VK_T) & (fo <= 1 / (10 * ou.dt))
+    assert np.polyfit(np.log(fo[so]), np.log(po[so]), 1)[0] < -5 / 3 - 0.2
+
+
+VK = "{kind: synthetic, mean: 0.7, intensity: 0.29, integral_time: 0.1, spectrum: vonkarman}"
+
+
+def test_von_karman_determinism_and_seeds(tmp_path):
+    a = make_forcing(make_case(tmp_path, VK, duration=2.0, seed=5))
+    b = make_forcing(make_case(tmp_path, VK, duration=2.0, seed=5))
+    c = make_forcing(make_case(tmp_path, VK, duration=2.0, seed=6))
+    e = make_forcing(make_case(tmp_path, VK.replace("vonkarman", "exponential"), duration=2.0,
+                               seed=5))
+    assert np.array_equal(a.u, b.u)
+    assert not np.allclose(a.u, c.u)
+    assert not np.allclose(a.u, e.u)  # the same stream, another series
+    # a much longer run is drawn on a longer grid: another realisation, not an extension
+    d = make_forcing(make_case(tmp_path, VK, duration=40.0, seed=5))
+    assert len(d.u) > len(a.u) and not np.allclose(d.u[:len(a.u)], a.u)
+    # ... with the same mean and intensity
+    assert d.u_bar == a.u_bar == 0.7 and abs(np.std(d.u) / (0.29 * 0.7) - 1) < 0.25
+
+
+def test_the_von_karman_series_does_not_depend_on_the_time_step(tmp_path):
+    fs = [make_forcing(make_case(tmp_path, VK, dt=dt, seed=5)) for dt in (2e-3, 1e-4)]
+    assert fs[0].dt == fs[1].dt == 1e-3
+    assert np.array_equal(fs[0].u, fs[1].u)
+    g = np.random.default_rng(0)
+    x = g.uniform(0.0, L, 300)
+    t = g.uniform(0.0, 1.0, 300)
+    ref = fs[0].at(x, t)
+    assert np.array_equal(fs[1].at(x, t), ref)
+    f = fs[1]
+    got = np.array([sample_at(f.u, f.t0, f.dt, f.lag, f.u_bar, xi, ti) for xi, ti in zip(x, t)])
+    assert np.array_equal(got, ref)
+    assert np.std(ref) > 0.1 * 0.29 * 0.7  # a turbulent series, so the checks have content

@@ -86,6 +86,9 @@ def test_newtons_cradle_matches_the_exact_collisions(e):
     assert np.allclose(sim.vel[:, 2], -1e-6 * sim.time, rtol=0.01)  # falling at 1e-6 m/s2
     stats = sim.stats_dict()
     assert stats["binary_impacts"] == n_exact
+    # all four fly through every step: one moving grain-step each, however
+    # often a grain waits for another and resumes within the step
+    assert stats["moving_grain_steps"] == 4 * 200
     if e < 1.0:
         # a hitting grain moves on after the impact, toward where the grain
         # it hit stands until its own step: it waits for that step instead

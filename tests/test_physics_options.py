@@ -146,9 +146,16 @@ def test_the_log_profile_raises_every_slice_by_the_log_law():
     top = sim.bed_top
     # the free grain (top at 3.5 D) is the highest of its column of the 64
     assert top == pytest.approx(D + 2.5 * D / 64, rel=1e-12)
-    z0 = 0.1 * D                                              # D84 of equal grains is D
+    # D84 of equal grains is D, z0 = 0.1 D84; the law's zero plane lies
+    # z_ref below the top, where it gives the forcing's mean: u/u* = ln(z_ref/z0)/kappa
+    z_ref = 0.1 * D * math.exp(KAPPA * u / ustar)
+    assert sim.prm.z_ref == pytest.approx(z_ref, rel=1e-14)
     zk = z + D / 2 * sim.zeta
-    uk = u + ustar / KAPPA * np.log(1 + np.maximum(zk - top, 0) / z0)
+    uk = u + ustar / KAPPA * np.log(1 + np.maximum(zk - top, 0) / z_ref)
+    # the whole law, U = (u*/kappa) ln((z - top + z_ref) / z0), is what the slices see
+    np.testing.assert_allclose(uk[zk > top],
+                               ustar / KAPPA * np.log((zk[zk > top] - top + z_ref) / (0.1 * D)),
+                               rtol=1e-12)
     assert sim.prm.ustar_kappa == pytest.approx(ustar / KAPPA, rel=1e-14)
     for k, zz in enumerate(zk):
         assert increment(zz, sim.prm) == pytest.approx(uk[k] - u, rel=1e-13, abs=1e-15)

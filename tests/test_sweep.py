@@ -490,8 +490,10 @@ def test_the_shipped_series_case_reads_its_series():
     case = load_case(Path(__file__).resolve().parents[1] / "configs" /
                      "paper_uniform_series.yaml")
     forcing = load_forcing(case)
-    # it covers the run and the advection across the box, at 2 ms
-    assert forcing.kind == "series" and forcing.dt == pytest.approx(2e-3)
+    # it covers the run and the advection across the box, on the forcing's
+    # own 1 ms grid (the run's step is 2 ms)
+    assert case.time.dt == pytest.approx(2e-3)
+    assert forcing.kind == "series" and forcing.dt == pytest.approx(1e-3)
     assert (len(forcing.u) - 1) * forcing.dt >= case.time.duration + forcing.lag
     assert 1.1 < forcing.u_bar < 1.3 and np.isfinite(forcing.u).all()
 

@@ -204,6 +204,7 @@ def execute(case, out_path, *, bed_path=None, progress=None, build_progress=None
         attrs["momentum_unaccounted"] = float("nan")
         attrs["u_bar"] = float(forcing.u_bar)
         attrs["u_star"] = float(forcing.ustar)
+        attrs["forcing_intensity"] = float(forcing.intensity)  # resolved (auto), NaN if none
         attrs["bed_top"] = float(sim.bed_top)
         from_bed = bed_path if case.scene.particles is None else None
         attrs["input_files"] = input_files([from_bed, series_file(case)])

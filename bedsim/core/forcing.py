@@ -22,10 +22,20 @@ Mean and shear velocity (docs/engine.md, "Decisions the paper leaves open"):
 (constant, sinusoid, synthetic) or the time mean of the scaled series
 (series); ``ustar = ustar_ratio * u_bar``.
 
+The synthetic kind is a unit-variance Gaussian series ``x`` times
+``intensity x mean``: ``forcing.spectrum: exponential`` (an
+Ornstein-Uhlenbeck process, :func:`synthetic_series`) or ``vonkarman``
+(the von Karman spectrum, :func:`von_karman_series`); ``forcing.intensity:
+auto`` ties the intensity to u* (:func:`synthetic_intensity`).
+
 Public API::
 
     make_forcing(case, sample_dt=None) -> Forcing
     Forcing.at(x, t), Forcing.at_inlet(t)          (numpy, vectorised)
+    synthetic_intensity(forcing_section) -> float  (std / mean, ``auto`` resolved)
+    synthetic_series(n, dt, T, generator)          (exponential: Ornstein-Uhlenbeck)
+    von_karman_series(n, dt, T, generator)         (vonkarman: spectral synthesis)
+    von_karman_spectrum(f, T)                      (its one-sided spectrum S(f) [s])
     sample(u, t0, dt, tau)                         (numba: u0 at forcing time tau)
     forcing_time(x, t, lag, u_bar)                 (numba: tau for point x at run time t)
     sample_at(u, t0, dt, lag, u_bar, x, t)         (numba: u(x, t))
@@ -51,9 +61,33 @@ from bedsim.core import rng as _rng
 from bedsim.core.jit import jit
 from bedsim.edge.errors import InputError
 
-__all__ = ["Forcing", "make_forcing", "sample", "forcing_time", "sample_at", "synthetic_series"]
+__all__ = ["Forcing", "make_forcing", "sample", "forcing_time", "sample_at", "synthetic_series",
+           "von_karman_series", "von_karman_spectrum", "synthetic_intensity",
+           "NEZU_NAKAGAWA_BED", "VON_KARMAN_A"]
 
 KEY = "forcing.file"
+
+NEZU_NAKAGAWA_BED = 2.30
+"""u'/u* at the bed [1]: Nezu & Nakagawa's (1993) open-channel relation
+``u' / u* = 2.30 exp(-z / h)`` (u' the rms of the streamwise velocity,
+u* the shear velocity, h the flow depth) at z / h -> 0. The forcing is the
+velocity at the top of the bed and h is no parameter of the model, so
+``forcing.intensity: auto`` takes the relation there:
+``intensity = 2.30 u* / u_bar = 2.30 forcing.ustar_ratio``."""
+
+VON_KARMAN_A = 70.8
+"""The constant of the von Karman longitudinal spectrum
+``S(f) = 4 T / (1 + 70.8 (f T)^2)^(5/6)`` [1]: the value for which S
+integrates to 1 over f >= 0 with ``S(0) = 4 T``, i.e.
+``a = (2 sqrt(pi) Gamma(1/3) / Gamma(5/6))^2 = 70.780``; the classical
+rounded 70.8 leaves the integral at 0.99986 (tests/test_forcing.py)."""
+
+VON_KARMAN_PERIOD_T = 256
+"""Shortest period of the von Karman synthesis grid, in integral times: the
+lowest frequency ``1 / (M dt)`` stays at most ``1 / (256 T)``, 30 times
+below the knee of the spectrum (``f T ~ 0.12``), so the flat low-frequency
+part, which holds most of the variance, is spread over many frequencies
+even for a short run."""
 
 
 # --------------------------------------------------------------------------
@@ -120,6 +154,11 @@ class Forcing:
         ``L / u_bar``, s: forcing time at x = 0 at run time 0 (0 in still water).
     kind : str
         ``constant``, ``sinusoid``, ``synthetic`` or ``series``.
+    intensity : float
+        synthetic: the turbulence intensity the series was drawn with, std /
+        mean of ``u0`` [1] (``forcing.intensity``, or ``2.30 ustar_ratio``
+        for ``auto``: :func:`synthetic_intensity`), which the run file states
+        as ``forcing_intensity``; NaN for the other kinds, which have none.
     """
 
     t0: float
@@ -129,6 +168,7 @@ class Forcing:
     ustar: float
     lag: float
     kind: str
+    intensity: float = math.nan
 
     @property
     def t_end(self) -> float:
@@ -205,6 +245,79 @@ def synthetic_series(n: int, dt: float, integral_time: float,
     return _ar1(c, a)
 
 
+def synthetic_intensity(f) -> float:
+    """Turbulence intensity ``sigma / m`` [1] of the synthetic series of the
+    forcing section ``f``: ``f.intensity``, or for ``auto`` the near-bed
+    value of Nezu & Nakagawa (1993), ``2.30 u* / u_bar = 2.30 f.ustar_ratio``
+    (:data:`NEZU_NAKAGAWA_BED`; 0.391 with the default ratio 0.17).
+    ``scale`` multiplies the mean and the fluctuation alike, so it does not
+    enter."""
+    if f.intensity == "auto":
+        return NEZU_NAKAGAWA_BED * float(f.ustar_ratio)
+    return float(f.intensity)
+
+
+def von_karman_spectrum(f, integral_time: float):
+    """One-sided von Karman longitudinal spectrum of a unit-variance signal,
+    ``S(f) = 4 T / (1 + 70.8 (f T)^2)^(5/6)`` [s] at frequency(ies) ``f``
+    [Hz], ``T = integral_time`` [s] (von Karman 1948).
+
+    ``S(0) = 4 T``, so the autocorrelation integrates to T; S integrates to 1
+    over f >= 0 (to 1.4e-4: :data:`VON_KARMAN_A`) and falls as
+    ``f^(-5/3)`` (the inertial range) above ``f ~ 1 / T``.
+    """
+    f = np.asarray(f, dtype=np.float64)
+    return 4.0 * integral_time / (1.0 + VON_KARMAN_A * (f * integral_time) ** 2) ** (5.0 / 6.0)
+
+
+def von_karman_series(n: int, dt: float, integral_time: float,
+                      generator: np.random.Generator) -> np.ndarray:
+    """A unit-variance stationary Gaussian series with the von Karman
+    spectrum (:func:`von_karman_spectrum`), shape (n,), spacing ``dt`` [s].
+
+    Spectral synthesis on a periodic grid of M samples, M the power of two
+    at least ``2 n`` and at least ``256 T / dt``
+    (:data:`VON_KARMAN_PERIOD_T`), frequencies ``f_k = k / (M dt)``::
+
+        x_j = sum_{k=1}^{M/2} sqrt(v_k) (a_k cos(2 pi k j / M) - b_k sin(2 pi k j / M))
+        v_k = S(f_k) / sum_{i=1}^{M/2} S(f_i)
+
+    with ``a_k, b_k ~ N(0, 1)`` i.i.d. (the complex amplitude ``a_k + i b_k``
+    of frequency k, by an inverse real FFT; the Nyquist term ``k = M/2`` has
+    its cosine only), drawn in order of k from ``generator``, and the first n
+    samples kept. The variances ``v_k`` are ``S(f_k) df`` normalised so that
+    the expected variance is exactly 1: the series is *not* rescaled to its
+    own sample variance, which fluctuates as a finite record's does. The
+    normalisation puts the variance of the spectrum above the Nyquist
+    frequency, ``eps = int_{1/(2 dt)}^inf S ~ 0.172 (T / (2 dt))^(-2/3)``
+    (1.3 % for T = 0.1 s and dt = 1 ms), back on the resolved frequencies:
+    on the grid the spectrum is ``S(f) / (1 - eps)`` up to Nyquist, with no
+    aliasing. The mean (k = 0) is left out: the whole periodic series has
+    mean 0, while the n samples used, at most half of it, have the sample
+    mean of a finite record. Keeping to half the period keeps the wrap away:
+    the series' autocorrelation at lag tau is that of the process plus its
+    value at ``M dt - tau >= n dt``.
+
+    Unlike :func:`synthetic_series`, a longer series (a longer run or box)
+    is a different realisation, not an extension of a shorter one: it is
+    drawn on a longer grid (runs whose ``n`` gives the same M share it).
+    Memory: about 50 M bytes while it is drawn (M < 4 n, or < 512 T / dt).
+    """
+    need = max(2 * n, math.ceil(VON_KARMAN_PERIOD_T * integral_time / dt - 1e-9), 2)
+    m = 1 << (need - 1).bit_length()  # next power of two >= need
+    half = m // 2
+    s = von_karman_spectrum(np.arange(1, half + 1) / (m * dt), integral_time)
+    amp = np.sqrt(s / np.sum(s))
+    z = generator.standard_normal(m)
+    spec = np.empty(half + 1, dtype=np.complex128)
+    spec[0] = 0.0
+    # irfft(X)_j = (1/M) [X_0 + 2 sum_{0<k<M/2} Re(X_k e^{2 pi i k j / M}) + X_{M/2} (-1)^j],
+    # so X_k = (M/2) sqrt(v_k) (a_k + i b_k) gives the sum above, and X_{M/2} = M sqrt(v) a.
+    spec[1:] = (0.5 * m) * amp * (z[0::2] + 1j * z[1::2])
+    spec[half] = m * amp[-1] * z[m - 2]
+    return np.fft.irfft(spec, n=m)[:n].copy()
+
+
 @jit
 def _ar1(c, a):
     """``y_k = a y_{k-1} + c_k``, ``y_0 = c_0`` (a compiled loop: the filter
@@ -233,12 +346,20 @@ def make_forcing(case, sample_dt: float | None = None, series=None) -> Forcing:
     ``sinusoid``
         ``u0(tau) = s m (1 + amplitude sin(2 pi tau / period))``; ``u_bar = s m``.
     ``synthetic``
-        ``u0 = s (m + sigma x(tau))``, ``sigma = intensity m``, ``x`` a stationary
-        unit-variance Gauss-Markov (Ornstein-Uhlenbeck) process with integral
-        time ``T = integral_time``, seeded by ``rng.stream(seed, "forcing")``
-        and sampled exactly by the AR(1) recursion of :func:`synthetic_series`.
-        Autocorrelation ``rho(tau) = exp(-|tau| / T)`` (so
-        ``integral_0^inf rho = T``); one-sided spectrum of ``u0 / s``
+        ``u0 = s (m + sigma x(tau))``, ``sigma = intensity m`` (``intensity:
+        auto`` is ``2.30 ustar_ratio``, Nezu & Nakagawa's near-bed
+        ``u' / u*``: :func:`synthetic_intensity`), ``x`` a stationary
+        unit-variance Gaussian process with integral time
+        ``T = integral_time``, seeded by ``rng.stream(seed, "forcing")``.
+        ``spectrum: vonkarman``: the von Karman spectrum
+        ``S(f) = 4 sigma^2 T / (1 + 70.8 (f T)^2)^(5/6)`` [m2/s] of ``u0 / s``
+        (a -5/3 inertial range above ``f ~ 1 / T``), drawn by spectral
+        synthesis (:func:`von_karman_series`: a longer run is another
+        realisation). ``spectrum: exponential`` (the default): a
+        Gauss-Markov (Ornstein-Uhlenbeck) process sampled exactly by the
+        AR(1) recursion of :func:`synthetic_series`, with autocorrelation
+        ``rho(tau) = exp(-|tau| / T)`` (so ``integral_0^inf rho = T``);
+        one-sided spectrum of ``u0 / s``
         ``S(f) = 4 sigma^2 T / (1 + (2 pi f T)^2)`` [m2/s] (integrates to
         ``sigma^2`` over f >= 0). The sampled series has the discrete AR(1)
         spectrum, which is this Lorentzian up to aliasing near the Nyquist
@@ -249,7 +370,9 @@ def make_forcing(case, sample_dt: float | None = None, series=None) -> Forcing:
         changing ``time.dt`` leaves it as it is; changing
         ``forcing.sample_interval`` (or ``sample_dt``) gives a different
         realisation with the same statistics; changing ``time.duration`` or
-        the domain length extends or shortens the same realisation.
+        the domain length extends or shortens the same realisation (the
+        exponential spectrum; the von Karman one draws another).
+        ``Forcing.intensity`` is the intensity used.
     ``series``
         the samples ``series = (t, u)`` read from ``forcing.file`` by
         :func:`bedsim.io.forcing_files.read_series` (which
@@ -309,9 +432,10 @@ def make_forcing(case, sample_dt: float | None = None, series=None) -> Forcing:
         return _finish(u, dt, u_bar, f, lag, kind)
 
     mean = float(f.mean)
+    intensity = synthetic_intensity(f) if kind == "synthetic" else math.nan
     if mean == 0.0:  # still water
         n = _grid_size(duration, dt)
-        return _finish(np.zeros(n), dt, 0.0, f, 0.0, kind)
+        return _finish(np.zeros(n), dt, 0.0, f, 0.0, kind, intensity)
 
     u_bar = scale * mean
     lag = length / u_bar
@@ -322,15 +446,17 @@ def make_forcing(case, sample_dt: float | None = None, series=None) -> Forcing:
     elif kind == "sinusoid":
         u = u_bar * (1.0 + f.amplitude * np.sin(2.0 * np.pi * tau / f.period))
     elif kind == "synthetic":
-        x = synthetic_series(n, dt, float(f.integral_time), _rng.stream(case.seed, "forcing"))
-        u = scale * (mean + f.intensity * mean * x)
+        draw = von_karman_series if f.spectrum == "vonkarman" else synthetic_series
+        x = draw(n, dt, float(f.integral_time), _rng.stream(case.seed, "forcing"))
+        u = scale * (mean + intensity * mean * x)
     else:  # the case schema forbids it
         raise ValueError(f"unknown forcing kind {kind!r}")
-    return _finish(u, dt, u_bar, f, lag, kind)
+    return _finish(u, dt, u_bar, f, lag, kind, intensity)
 
 
-def _finish(u, dt, u_bar, f, lag, kind) -> Forcing:
+def _finish(u, dt, u_bar, f, lag, kind, intensity=math.nan) -> Forcing:
     u = np.ascontiguousarray(u, dtype=np.float64)
     u.flags.writeable = False
     return Forcing(t0=0.0, dt=float(dt), u=u, u_bar=float(u_bar),
-                   ustar=float(f.ustar_ratio) * float(u_bar), lag=float(lag), kind=kind)
+                   ustar=float(f.ustar_ratio) * float(u_bar), lag=float(lag), kind=kind,
+                   intensity=float(intensity))

@@ -12,7 +12,7 @@ from collections import namedtuple
 
 from bedsim.core.collisions import LAW_MEASURED, LAW_STEP
 from bedsim.core.drag import CURVE_CONSTANT, CURVE_STANDARD
-from bedsim.core.profile import KAPPA
+from bedsim.core.profile import KAPPA, reference_height
 
 C_M = 0.5
 """Added-mass coefficient of a sphere (Auton 1987)."""
@@ -38,7 +38,7 @@ Params = namedtuple("Params", [
     "law",          # restitution law: LAW_STEP or LAW_MEASURED (bedsim.core.collisions)
     "friction",     # Coulomb coefficient of the tangential impulse at impacts on the bed
     "z_top",        # bed top [m] (bedsim.core.profile)
-    "z0",           # roughness length of the log profile [m]
+    "z_ref",        # height of the bed top above the log profile's zero plane [m]
     "ustar_kappa",  # u* / kappa [m/s] of the log profile; 0: uniform
     "lift_on",      # 1: lift from the top and bottom slices (Wiberg & Smith 1985)
     "c_lift",       # lift coefficient C_L
@@ -89,8 +89,8 @@ def make_params(case, *, d50, r_max, forcing, z_top=0.0, d84=None, planted_sink=
         law=LAW_MEASURED if case.collisions.law == "measured" else LAW_STEP,
         friction=float(case.collisions.friction),
         z_top=float(z_top),
-        z0=float(case.forcing.z0_d84 * (d84 if d84 is not None else d50)) if log_profile
-        else 1.0,
+        z_ref=reference_height(case.forcing.z0_d84 * (d84 if d84 is not None else d50),
+                               case.forcing.ustar_ratio) if log_profile else 1.0,
         ustar_kappa=forcing.ustar / KAPPA if log_profile else 0.0,
         lift_on=int(phys.lift and phys.drag),
         c_lift=float(case.lift.coefficient),

@@ -2,22 +2,27 @@
 "Velocity above the bed").
 
 ``uniform`` (the paper): every grain sees the forcing velocity ``u(x, t)``
-whatever its height. ``log``: above the bed top ``z_top`` the mean velocity
-grows as over a rough wall,
+whatever its height. ``log``: the mean velocity follows the rough-wall law
+``U(z) = (u* / kappa) ln((z - d) / z0)`` (Nikuradse; ``d`` the zero-plane
+level, ``z0`` the roughness length), with ``d`` placed so that the law gives
+the forcing's mean ``u_bar`` at the bed top ``z_top``:
+``z_top - d = z_ref = z0 exp(kappa u_bar / u*)``. Above the top, then,
 
-    u(x, z, t) = u(x, t) + (u* / kappa) ln(1 + (z - z_top) / z0)      z > z_top
+    u(x, z, t) = u(x, t) + (u* / kappa) ln(1 + (z - z_top) / z_ref)      z > z_top
 
-and is ``u(x, t)`` at and below ``z_top`` [m/s]. The forcing series stays
-the velocity at the bed top; ``u* = forcing.ustar_ratio u_bar`` [m/s],
+and ``u(x, t)`` at and below it [m/s]. The forcing series stays the velocity
+at the bed top; ``u* = forcing.ustar_ratio u_bar``, so
+``z_ref = z0 exp(kappa / ustar_ratio)`` (11.2 z0 with the default 0.17);
 ``kappa = 0.41`` (von Karman), ``z0 = forcing.z0_d84 D84`` [m]. The
 increment is a mean-flow one: the wake law (Eqs. 1-3) scales the mean part
 of a shaded slice's velocity, ``u_bar + du``, and leaves the fluctuation
 ``u - u_bar`` as it is, so below the top nothing changes.
 
-The ``1 +`` puts the log law's origin at ``z_top - z0`` (the bed top is the
-level where the log profile equals the forcing), so that the increment is 0
-at the top and continuous; over ``(z - z_top) >> z0`` it is the rough-wall
-law ``(u*/kappa) ln((z - z_top)/z0)`` plus the velocity at the top.
+Placing the law's origin at ``z_top - z0`` instead (``ln(1 + (z - z_top) /
+z0)``) would add a whole boundary layer on top of a bed-top velocity that
+already belongs to one: the gradient just above the top would be that of
+the wall itself, 11 times steeper, and the mean velocity one D50 above the
+top of the paper bed 0.6 m/s higher instead of 0.15 m/s.
 
 The bed top is fixed for a run (:func:`bed_top`, from the grains the run
 starts from), so that a resting grain's cached thresholds, which depend on
@@ -36,15 +41,23 @@ KAPPA = 0.41
 """The von Karman constant."""
 
 
+def reference_height(z0, ustar_ratio):
+    """``z_ref = z0 exp(kappa / ustar_ratio)`` [m]: the height of the bed top
+    above the log law's zero plane, where the law with roughness length
+    ``z0`` [m] gives ``u_bar = u* / ustar_ratio``."""
+    return z0 * math.exp(KAPPA / ustar_ratio)
+
+
 @jit
 def increment(z, prm):
     """The mean-velocity increment [m/s] at height ``z`` [m] above the bed
-    top ``prm.z_top`` (0 at and below it, and with ``forcing.profile:
-    uniform``, where ``prm.ustar_kappa`` is 0)."""
+    top ``prm.z_top``: ``(u*/kappa) ln(1 + (z - z_top) / z_ref)``, 0 at and
+    below the top, and with ``forcing.profile: uniform`` (where
+    ``prm.ustar_kappa`` is 0)."""
     dz = z - prm.z_top
     if dz <= 0.0 or prm.ustar_kappa == 0.0:
         return 0.0
-    return prm.ustar_kappa * math.log(1.0 + dz / prm.z0)
+    return prm.ustar_kappa * math.log(1.0 + dz / prm.z_ref)
 
 
 def bed_top(pos, radius, length, width, cell):

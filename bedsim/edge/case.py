@@ -174,7 +174,9 @@ class Key:
     """One case-file key.
 
     ``type`` is one of ``float``, ``int``, ``bool``, ``str``, ``choice``,
-    ``path`` (a file name, resolved to an absolute path) or ``particles``.
+    ``path`` (a file name, resolved to an absolute path), ``particles`` or
+    ``float_or_auto`` (a number, range-checked like ``float``, or the word
+    ``auto``, kept as the string for the consumer to resolve).
     ``when = (selector, values)``: the key is used only when the key
     ``selector`` (same section) has one of ``values``; otherwise giving it is
     an error and the case holds ``None``.
@@ -252,10 +254,17 @@ SCHEMA: tuple[Key, ...] = (
     Key("forcing.amplitude", "float", 0.5, "-", "Sinusoid amplitude as a fraction of the mean.",
         ge=0, when=_F_SIN),
     Key("forcing.period", "float", 0.5, "s", "Sinusoid period.", gt=0, when=_F_SIN),
-    Key("forcing.intensity", "float", 0.29, "-", "Turbulence intensity, std / mean.",
+    Key("forcing.intensity", "float_or_auto", 0.29, "-",
+        "Turbulence intensity, std / mean (0.29: the paper's); `auto`: 2.30 x "
+        "`forcing.ustar_ratio`, the near-bed u'/u* of Nezu & Nakagawa (1993).",
         ge=0, when=_F_SYN),
     Key("forcing.integral_time", "float", 0.1, "s", "Integral time scale of the synthetic signal.",
         gt=0, when=_F_SYN),
+    Key("forcing.spectrum", "choice", "exponential", "-",
+        "Spectrum of the synthetic signal: `exponential` (Ornstein-Uhlenbeck: autocorrelation "
+        "exp(-t/T), Lorentzian spectrum) or `vonkarman` (von Karman 1948: "
+        "S(f) = 4 T / (1 + 70.8 (f T)^2)^(5/6), a -5/3 inertial range above f ~ 1/T).",
+        choices=("exponential", "vonkarman"), when=_F_SYN),
     Key("forcing.file", "path", REQUIRED, "-",
         "Velocity series: CSV (columns t [s], u [m/s]) or NetCDF (variables time, u); "
         "relative to the case file's folder.", when=_F_SER),
@@ -461,7 +470,8 @@ class Particle:
 
 assert [f.name for f in dataclasses.fields(Particle)] == [k.name for k in PARTICLE_KEYS]
 
-_PYTYPES = {"float": float | None, "int": int | None, "bool": bool | None,
+_PYTYPES = {"float": float | None, "float_or_auto": float | str | None,
+            "int": int | None, "bool": bool | None,
             "str": str | None, "choice": str | None, "path": str | None,
             "paths": tuple[str, ...] | None, "names": tuple[str, ...] | None,
             "particles": tuple[Particle, ...] | None}
@@ -643,6 +653,14 @@ def _coerce(k: Key, v: Any, path: str, ctx: _Ctx) -> Any:
     t = k.type
     if v is None:
         raise ctx.error(path, "has no value; give one or remove the key")
+    if t == "float_or_auto":
+        if isinstance(v, str) and v == "auto":
+            return v
+        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+            extra = " (a boolean)" if isinstance(v, bool) else ""
+            unit = f" ({k.unit})" if k.unit != "-" else ""
+            raise ctx.error(path, f"must be a number{unit} or auto, got {_show(v)}{extra}")
+        t = "float"  # a number: checked as one
     if t in ("float", "int"):
         if isinstance(v, bool) or not isinstance(v, numbers.Real):
             what = "a whole number" if t == "int" else "a number"
@@ -730,7 +748,8 @@ def _check_range(k: Key, v: float, path: str, ctx: _Ctx) -> None:
         return
     parts = [f"{op} {_num(b)}" for op, b in ((">", k.gt), (">=", k.ge), ("<", k.lt), ("<=", k.le))
              if b is not None]
-    raise ctx.error(path, f"must be {' and '.join(parts)}{_unit(k)}, got {_show(v)}")
+    alt = " or auto" if k.type == "float_or_auto" else ""
+    raise ctx.error(path, f"must be {' and '.join(parts)}{_unit(k)}{alt}, got {_show(v)}")
 
 
 def _absolute_path(v: str, path: str, ctx: _Ctx) -> str:
@@ -1124,7 +1143,10 @@ def defaults_markdown() -> str:
                 f"`{c}`" for c in k.choices) + "."
         rng = [f"{op} {_num(b)}" for op, b in
                ((">", k.gt), (">=", k.ge), ("<", k.lt), ("<=", k.le)) if b is not None]
-        if rng:
+        if k.type == "float_or_auto":
+            bounds = " " + " and ".join(rng) if rng else ""
+            text += f" Allowed: a number{bounds}, or `auto`."
+        elif rng:
             text += " Allowed: " + " and ".join(rng) + "."
         if k.when is not None:
             text += f" Only with `{k.when[0]}: " + " | ".join(k.when[1]) + "`."

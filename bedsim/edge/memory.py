@@ -49,8 +49,13 @@ def contacts_per_grain(case) -> int:
 def estimate(case, build: bool) -> dict[str, float]:
     """Bytes the case needs, by the key that sets them: ``bed.count`` (the
     grains, when a bed is built: ``build``) and ``time.duration`` (the
-    forcing samples, 8 bytes per step)."""
-    need = {"time.duration": 8.0 * case.time.duration / case.time.dt}
+    forcing samples, 8 bytes each, one per ``forcing.sample_interval``; a von
+    Karman series is drawn on an FFT grid of up to 4 times as many samples,
+    some 50 bytes each while it is drawn)."""
+    samples = case.time.duration / case.forcing.sample_interval
+    if getattr(case.forcing, "spectrum", None) == "vonkarman":
+        samples *= 1.0 + 4.0 * 50.0 / 8.0
+    need = {"time.duration": 8.0 * samples}
     if build:
         per_grain = (BYTES_PER_GRAIN + 16 * case.wake.slices + 8 * contacts_per_grain(case)
                      + BYTES_PER_FRAME_GRAIN * case.output.flush_frames)

@@ -34,7 +34,6 @@ from bedsim.core.step.diagnostics import (
     STAT_EVENT_CAP,
     STAT_JAMS,
     STAT_LOSSES,
-    STAT_MOVING_STEPS,
     STAT_WAITS,
 )
 from bedsim.core.step.events import deepens_overlap, earliest_collision, exact_contact, locate_loss
@@ -298,8 +297,6 @@ def advance(i, t, t_from, h_left, w):
     last_zero = NONE
     forced = NONE
     zero_loss = False  # the last leg lost a support at its start
-    if t_from == t:
-        stats[STAT_MOVING_STEPS] += 1
     clear(scr.pend)
     c0 = cycles()
     if vstart < prm.rest_speed:

@@ -24,7 +24,13 @@ from bedsim.core.neighbours import fill
 from bedsim.core.records import World
 from bedsim.core.state import FREE, LOCKED, NONE, RESTING, STALE
 from bedsim.core.step.buffers import BUFFER_OVERFLOW, GRID_OVERFLOW, OK, scratch_for
-from bedsim.core.step.diagnostics import PHASE_GRID, PHASE_MOVING, PHASE_REST, STAT_STEPS
+from bedsim.core.step.diagnostics import (
+    PHASE_GRID,
+    PHASE_MOVING,
+    PHASE_REST,
+    STAT_MOVING_STEPS,
+    STAT_STEPS,
+)
 from bedsim.core.step.forces import grain_force, local_velocity, wake_list
 from bedsim.core.step.grain import advance
 from bedsim.core.step.rest import begin_motion, evaluate_rest, rest_step
@@ -61,6 +67,9 @@ def step_grain(i, t, w):
             stats[PHASE_REST] += cycles() - c0
             if not starts:
                 return NONE
+        # counted here, once per fresh step: a suspended grain that resumes
+        # (even at the step's start, after a wait at zero time) is the same step
+        stats[STAT_MOVING_STEPS] += 1
     c0 = cycles()
     j = advance(i, t, t_from, h, w)
     stats[PHASE_MOVING] += cycles() - c0
