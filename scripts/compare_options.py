@@ -54,10 +54,13 @@ def report(args):
              "(tau* = 0.124) and configs/paper_uniform.yaml (D = 28.6 mm, synthetic forcing "
              "at 1.20 m/s, tau* = 0.090), seeds 1-4, dt = 2 ms, 3 s, phi_s over 0.5-3 s. "
              "Each seed is one bed and one turbulent series for every option; the ratio is "
-             "phi_s with the option over phi_s of the defaults, seed by seed (geometric "
-             "mean, and the range).", "",
-             "| bed | option | phi_s, mean of seeds | ratio to the defaults (geometric mean) "
-             "| range of the per-seed ratios | wall s per run |",
+             "phi_s with the option over phi_s of the defaults, seed by seed: their geometric "
+             "mean (a seed whose phi_s is 0 with the option is left out of it and shows in "
+             "the range), their range, and the ratio of the means over the seeds. On the "
+             "uniform bed phi_s counts few grains: one 28.6 mm grain through the box in "
+             "2.5 s is 0.0017.", "",
+             "| bed | option | phi_s, mean of seeds | ratio, geometric mean of seeds "
+             "| range of the per-seed ratios | ratio of the means |",
              "|---|---|---:|---:|---:|---:|"]
     for cond in CONDITIONS:
         for label, setting in OPTIONS.items():
@@ -69,9 +72,11 @@ def report(args):
             ratios = [rows[(cond, s)]["phi_s"] / base[(cond, s)]["phi_s"] for s in seeds
                       if base[(cond, s)]["phi_s"] > 0]
             gm = math.exp(statistics.fmean(math.log(r) for r in ratios if r > 0))
-            wall = statistics.fmean(rows[(cond, s)]["wall_s"] for s in seeds)
+            of_means = statistics.fmean(phi) / statistics.fmean(
+                base[(cond, s)]["phi_s"] for s in seeds)
             lines.append(f"| {cond} | {setting or 'defaults'} | {statistics.fmean(phi):.4f} "
-                         f"| {gm:.2f} | {min(ratios):.2f}-{max(ratios):.2f} | {wall:.0f} |")
+                         f"| {gm:.2f} | {min(ratios):.2f}-{max(ratios):.2f} "
+                         f"| {of_means:.2f} |")
     lines.append("")
     Path(args.output).write_text("\n".join(lines))
     print("\n".join(lines))

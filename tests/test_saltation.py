@@ -77,23 +77,40 @@ def load_script():
     return mod
 
 
+def committed(combo, stage):
+    """The committed result of ``make validate-saltation`` for a combination."""
+    import json
+    name = f"{'_'.join(combo)}_T{stage:g}.json"
+    return json.loads((ROOT / "benchmarks" / "saltation" / name).read_text())
+
+
+RECOMMENDED = ("log", "off", "measured")
+
+
 @pytest.mark.slow
-def test_the_recommended_physics_saltates_within_a_factor_of_1_5_of_the_fits():
-    # docs/validation.md, "Single-grain saltation": the log profile with the
-    # measured restitution and no lift is the recommended combination; at
-    # T = 3 (tau* = 0.12) its hops lie within 1.5 times of each fit
+def test_the_recommended_physics_saltates_as_reported_short_of_the_fits():
+    # docs/validation.md, "Single-grain saltation": no combination comes
+    # within 1.5 times of Sklar & Dietrich's fits at every stage. The gap of
+    # the recommended one at T = 5 (tau* = 0.18): hops about 0.4 of the fit's
+    # length, 0.6 of its height and speed. A short run (40 hops) must give
+    # the committed 100-hop means within their statistical error, and the gap
     salt = load_script()
-    r = salt.run_stage(3.0, ("log", "off", "measured"), 40, 20.0)
+    r = salt.run_stage(5.0, RECOMMENDED, 40, 20.0)
+    ref = committed(RECOMMENDED, 5.0)
     assert r["n"] >= 40
     for name in ("height_d", "length_d", "speed_rgd"):
-        assert 1 / 1.5 < r[name + "_ratio"] < 1.5, (name, r[name + "_ratio"])
+        se = math.hypot(r[name + "_se"], ref[name + "_se"])
+        assert abs(r[name] - ref[name]) < 3 * se, (name, r[name], ref[name], se)
+    assert r["length_d_ratio"] < 1 / 1.5 and r["speed_rgd_ratio"] < 1 / 1.5  # the gap
 
 
 @pytest.mark.slow
 def test_the_paper_s_uniform_profile_makes_hops_far_shorter_than_the_fits():
     # the evidence behind the recommendation: with the velocity at the bed
-    # top at every height, the same grain only skips from pocket to pocket
+    # top at every height, the grain only skips from pocket to pocket, and
+    # the log profile lengthens its hops several times at the same stage
     salt = load_script()
-    r = salt.run_stage(3.0, ("uniform", "off", "step"), 40, 20.0)
+    r = salt.run_stage(5.0, ("uniform", "off", "step"), 40, 20.0)
     assert r["n"] >= 40
     assert r["length_d_ratio"] < 1 / 3 and r["height_d_ratio"] < 1 / 3
+    assert committed(RECOMMENDED, 5.0)["length_d"] > 3 * r["length_d"]

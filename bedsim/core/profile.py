@@ -22,7 +22,7 @@ Placing the law's origin at ``z_top - z0`` instead (``ln(1 + (z - z_top) /
 z0)``) would add a whole boundary layer on top of a bed-top velocity that
 already belongs to one: the gradient just above the top would be that of
 the wall itself, 11 times steeper, and the mean velocity one D50 above the
-top of the paper bed 0.6 m/s higher instead of 0.15 m/s.
+top of the paper bed 0.59 m/s higher instead of 0.14 m/s.
 
 The bed top is fixed for a run (:func:`bed_top`, from the grains the run
 starts from), so that a resting grain's cached thresholds, which depend on
