@@ -15,8 +15,10 @@
 #               (bedsim sweep --jobs $(JOBS), then analyze into docs/figures/)
 #   make paper-figures  the paper's mixed bed: 5 s of turbulent flow, 2 s of
 #               still water, tilt tests before and after, analysis into
-#               docs/figures/paper_mixed, and the tilt test of a dynamically
-#               built bed (about 4 minutes on one core)
+#               docs/figures/paper_mixed_large (the paper's 1.00 x 0.10 m bed,
+#               11,000 grains: about 9 minutes on one core), the same on the
+#               shipped 0.20 x 0.05 m bed into docs/figures/paper_mixed, and
+#               the tilt test of a dynamically built bed (about 4 minutes)
 #   make validate-saltation  one grain saltating over a fixed bed against
 #               Sklar & Dietrich (2004), every combination of forcing.profile,
 #               physics.lift and collisions.law (benchmarks/saltation.md; about
@@ -83,9 +85,23 @@ bench-dt: env
 
 # The paper's pocket-angle experiment ("Hiding and pocket friction angles"):
 # the bed under the turbulent series, then still water until every grain rests.
+# First on the paper's own 1.00 x 0.10 m bed (11,000 grains, the figures in
+# docs/figures/paper_mixed_large), then on the shipped 0.20 x 0.05 m one.
 # The dynamic bed drops its grains at dt = 0.1 ms, the step its builder was
 # compared with the geometric one at (benchmarks/bed_methods.md).
+LARGE       = $(OUT)/paper_mixed_large
+FIGS_LARGE ?= docs/figures/paper_mixed_large
+
 paper-figures: env
+	mkdir -p $(LARGE) $(FIGS_LARGE)
+	$(BEDSIM) build-bed configs/paper_mixed_large.yaml -o $(LARGE)/bed.nc
+	$(BEDSIM) run configs/paper_mixed_large.yaml --bed $(LARGE)/bed.nc -o $(LARGE)/run.nc
+	$(BEDSIM) run configs/paper_mixed_large.yaml --bed $(LARGE)/run.nc -o $(LARGE)/settle.nc \
+	    --set forcing.mean=0 --set time.duration=2.0 --set time.output_interval=0.1
+	$(BEDSIM) tilt-test $(LARGE)/bed.nc -o $(LARGE)/tilt_before.nc
+	$(BEDSIM) tilt-test $(LARGE)/settle.nc -o $(LARGE)/tilt_after.nc
+	$(BEDSIM) analyze $(LARGE)/run.nc --tilt-before $(LARGE)/tilt_before.nc \
+	    --tilt-after $(LARGE)/tilt_after.nc -o $(FIGS_LARGE)
 	mkdir -p $(PAPER) $(FIGS)
 	$(BEDSIM) build-bed configs/paper_mixed.yaml -o $(PAPER)/bed.nc
 	$(BEDSIM) run configs/paper_mixed.yaml --bed $(PAPER)/bed.nc -o $(PAPER)/run.nc \
@@ -122,6 +138,9 @@ JOBS ?= 2
 fig8: env
 	$(BEDSIM) sweep configs/sweeps/fig8_mixed.yaml --jobs $(JOBS)
 	$(BEDSIM) analyze configs/sweeps/fig8_mixed.yaml -o docs/figures/fig8_mixed
+	$(BEDSIM) sweep configs/sweeps/fig8_mixed_recommended.yaml --jobs $(JOBS)
+	$(BEDSIM) analyze configs/sweeps/fig8_mixed_recommended.yaml \
+	    -o docs/figures/fig8_mixed_recommended
 	$(BEDSIM) sweep configs/sweeps/fig8_uniform.yaml --jobs $(JOBS)
 	$(BEDSIM) analyze configs/sweeps/fig8_uniform.yaml -o docs/figures/fig8_uniform
 

@@ -55,15 +55,20 @@ def tilt_test(source, output, frame=-1, method="exact", step_deg=0.05):
                  stored_cases(source))
 
 
-def analyze(runs, output, tilt_before=None, tilt_after=None, tau_c=0.06, bin_width=0.5):
+def analyze(runs, output, tilt_before=None, tilt_after=None, tau_c=0.06, bin_width=0.5,
+            spin_up=None, fig10_grains="top"):
     """``bedsim analyze``: the summary table (summary.csv) and the paper's
-    figures from run (and tilt) files into the folder ``output``."""
+    figures from run (and tilt) files into the folder ``output``.
+    ``spin_up`` [s] overrides the runs' own ``flux.spin_up``;
+    ``fig10_grains`` is ``top`` (the topmost grains, as in the paper) or
+    ``free``."""
     from pathlib import Path
 
     from bedsim.analysis.summary import analyze as _analyze
 
     return _analyze([str(r) for r in runs], Path(output), tilt_before=tilt_before,
-                    tilt_after=tilt_after, tau_c=tau_c, bin_width=bin_width)
+                    tilt_after=tilt_after, tau_c=tau_c, bin_width=bin_width, spin_up=spin_up,
+                    fig10_grains=fig10_grains)
 
 
 def export(source, output, format="pvd", frames=":"):

@@ -5,7 +5,8 @@ member, resumable) the paper's mixed bed at tau* = 0.124 and its uniform bed
 at tau* = 0.090, for case seeds 1..4 at the shipped 2 ms step, 3 s each with
 a spin-up of 0.5 s: the defaults (``base``) and each option alone
 (``forcing.profile=log``, ``physics.lift=true``, ``collisions.law=measured``,
-``collisions.friction=0.5``). Each seed is its own bed and turbulent series,
+``collisions.friction=0.5``, ``forcing.intensity=auto``,
+``forcing.spectrum=vonkarman``). Each seed is its own bed and turbulent series,
 the same for every option, so the ratios are paired by seed.
 
     python scripts/compare_options.py --run --jobs 2
@@ -24,7 +25,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 OPTIONS = {"base": None, "log": "forcing.profile=log", "lift": "physics.lift=true",
-           "measured": "collisions.law=measured", "friction": "collisions.friction=0.5"}
+           "measured": "collisions.law=measured", "friction": "collisions.friction=0.5",
+           "auto": "forcing.intensity=auto", "vonkarman": "forcing.spectrum=vonkarman"}
 CONDITIONS = ("mixed-0.12", "uniform-0.09")
 
 

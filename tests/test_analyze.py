@@ -700,3 +700,16 @@ def test_cli_fig10_grains_option_and_case_key(hand_runs, tmp_path):
     res = _bedsim("analyze", case, "-o", tmp_path / "bad", cwd=tmp_path)
     assert res.returncode == 2
     assert "analyze.fig10_grains" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_the_python_api_passes_the_spin_up_and_the_fig10_grains(hand_runs, tmp_path,
+                                                                  monkeypatch):
+    import bedsim
+
+    files, _values, _tilts, _angles = hand_runs
+    calls = _spy_on_fig10(monkeypatch)
+    bedsim.analyze([files["A"]], tmp_path / "api", spin_up=0.2, fig10_grains="free")
+    record = yaml.safe_load((tmp_path / "api" / "analysis.yaml").read_text())
+    assert record["options"]["fig10_grains"] == "free"
+    assert record["options"]["spin_up"] == 0.2
+    assert calls[-1][0] == "free grains"

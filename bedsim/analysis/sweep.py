@@ -36,7 +36,7 @@ DATASET_FILE = "summary.nc"
 
 #: Per-member quantities an ensemble reduces (mean and standard error).
 ENSEMBLE_QUANTITIES = ("tau_star", "phi_s_mean", "q_mean_m2_s", "u_mean_m_s", "u_std_m_s",
-                       "fraction_moving_mean", "hiding_median", "lag_s")
+                       "fraction_moving_mean", "hiding_median", "hiding_median_top", "lag_s")
 
 
 def read_manifest(path) -> list[dict]:
