@@ -51,7 +51,7 @@ from report import write_report  # noqa: E402  (scripts/report.py)
 
 def measure(sets, stretch, repeats, warmup, sample_dt=None):
     """Timed stretches of the paper case with ``--set`` overrides ``sets``;
-    ``sample_dt`` [s] spaces the forcing samples (default the case's dt)."""
+    ``sample_dt`` [s] spaces the forcing samples (default forcing.sample_interval)."""
     case = load_case(ROOT / "configs" / "paper_mixed.yaml", sets)
     forcing = make_forcing(case, sample_dt)
     grains, d50, _ = initial_grains(case)
