@@ -122,6 +122,41 @@ Motion = namedtuple("Motion", [
 """Everything the force on a moving grain depends on during one leg of its
 step: the context the integrator passes to the one force entry point."""
 
+Cluster = namedtuple("Cluster", [
+    # M members at most, P pairs at most (bedsim.core.step.cluster)
+    "m",     # (M,) int64 the members (grain indices, in index order)
+    "sups",  # (M, 2) int64 each member's resting or fixed supports (or FLOOR)
+    "k",     # (M,) int64 how many hold
+    "nwc",   # (M,) int64 wake candidates of each member
+    "wc",    # (M, 2N + 2) int64 each member's wake candidates (Scratch.wc's layout)
+    "pa", "pb",  # (P,) int64 the members (rows of m) of each pair (pb -1: a resting grain)
+    "act",   # (P,) bool: the pair presses (not separating at the step's start)
+    "x0", "v0", "x1", "v1", "xs", "vs",  # (M, 3) float64 states [m, m/s]
+    "ka", "kv",  # (4, M, 3) float64 RK4 stage accelerations and velocities
+    "f",     # (M, 3) float64 [N] drag plus weight at the last evaluation
+    "fi",    # (M, 3) float64 [N] the contact forces among members on each
+    "acc",   # (M, 3) float64 [m/s2]
+    "nrm",   # (M, 2, 3) float64 support normals
+    "dinv",  # (M, 2) float64 1 / (r + r_j) of each support [1/m]
+    "lam",   # (M, 2) float64 [N] the supports' normal forces
+    "mn", "mt",  # (M,) float64 normal and tangential masses [kg]
+    "pn",    # (P, 3) float64 each pair's normal, from pb toward pa
+    "ana", "anb",  # (P, 3) float64 the inverse mass of pa and of pb applied to pn
+    "lc",    # (P,) float64 [N] or [N s] the pairs' normal forces or impulses
+    "wmat",  # (P, P) float64 the Delassus matrix of the pairs in use
+    "q",     # (P,) float64 each pair's free term
+    "imp",   # (2, N_SOURCES, 3) float64 [N s] impulses of the accepted and trial legs
+    "tmp",   # (4, 3) float64 work vectors
+    "xt", "vt",  # (M, 3) float64 trial states [m, m/s]
+    "use",   # (P,) bool: the pair is in the problem being solved
+    "ix",    # (P,) int64 the pairs in use, in order
+    "qc", "lcc",  # (P,) float64 free term and unknowns of the problem on them
+    "pj",    # (P,) int64 the resting or fixed grain (or FLOOR) of a pair with pb = -1
+    "fs",    # (M, 3) float64 [N] or [N s] the part of fi from resting grains
+    "cnt",   # (2,) int64 pairs of members, all pairs
+])
+"""The work arrays of the step of one cluster of touching moving grains."""
+
 World = namedtuple("World", [
     "grains",    # GrainArrays
     "verdicts",  # Verdicts
@@ -135,5 +170,8 @@ World = namedtuple("World", [
     "done",      # (N,) bool: visited in this step's sweep
     "resume",    # (N, 2) float64 [s]: a suspended grain's time and the step time it
                  # has left (negative: not suspended)
+    "cl",        # (5, N) int64 clusters of touching moving grains found at the step's
+                 # start (bedsim.core.step.cluster; rows ROOT, SIZE, FIRST, NEXT, TAIL)
+    "clu",       # Cluster: the work arrays of one cluster's step
 ])
 """Everything one step works on, built once per step by the step loop."""

@@ -323,8 +323,9 @@ SCHEMA: tuple[Key, ...] = (
         "Coulomb friction coefficient of the tangential impulse when a grain in free flight "
         "hits the bed, capped where the contact point would stop slipping (0: none).", ge=0),
     Key("collisions.moving", "choice", "binary", "-",
-        "Collisions among moving grains: `binary` or `refuse` (the paper's rule).",
-        choices=("binary", "refuse")),
+        "Collisions among moving grains: `binary`, `cluster` (touching moving grains "
+        "stepped together, docs/engine.md) or `refuse` (the paper's rule).",
+        choices=("binary", "cluster", "refuse")),
     Key("collisions.tolerance", "float", 1.0e-9, "m",
         "Contact tolerance; must be < 1e-3 x the smallest grain diameter.", gt=0),
     Key("flux.bin", "float", 0.2, "s", "Width of the time bins of the transport rate.", gt=0),

@@ -116,10 +116,11 @@ def exact_contact(j, x0, v0, t, s_col, ctx, xs, vs, x1, v1, lam):
 
 
 @jit
-def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs):
+def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_skip):
     """The first new contact along the leg of grain ``ctx.i`` from (x0, v0) of
-    duration ``hs`` [s] ending at (x_end, v_end): a grain (resting or moving)
-    or the floor.
+    duration ``hs`` [s] ending at (x_end, v_end): a grain (resting or moving,
+    but not its supports nor the ``n_skip`` grains in ``skip``, the other
+    members of its cluster) or the floor.
 
     Candidates are found along the swept chord, widened by a bound on the
     path's deviation from it, so a grain fast enough to pass a neighbour
@@ -162,7 +163,7 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs):
         j = cand[p]
         if j == i:
             continue
-        if holds_value(sups, k, j):
+        if holds_value(sups, k, j) or holds_value(skip, n_skip, j):
             continue
         # nearest image of j to the start, and the chord's closest approach
         cx = x0[0] - min_image(x0[0] - pos[j, 0], length)

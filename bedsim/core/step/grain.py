@@ -189,6 +189,15 @@ def finish_step(i, t, x_start, x0, v0, sups, k, w):
         stop_in_place(i, STAT_JAMS, t, w)
         return
     write_back(i, x_start, x0, v0, sups, k, w)
+    settle_end(i, t, v0, w)
+
+
+@jit
+def settle_end(i, t, v0, w):
+    """Moving grain ``i``, written back at the end of the step that began at
+    ``t`` [s] with velocity ``v0``: at rest if slow and held, and the cached
+    verdicts around it dropped."""
+    g, prm = w.grains, w.prm
     vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
     if vmag < prm.rest_speed and try_rest(i, t + prm.dt, g, w.verdicts, w.grid, w.flow, prm,
                                           w.slack, w.scr, w.ledger.stats):
@@ -332,7 +341,8 @@ def advance(i, t, t_from, h_left, w):
             continue
         c1 = cycles()
         stats[PHASE_INTEGRATE] += c1 - c0
-        s_col, j_col = earliest_collision(x0, v0, s_loss, x1, v1, ctx, w.grid, w.slack, xs)
+        s_col, j_col = earliest_collision(x0, v0, s_loss, x1, v1, ctx, w.grid, w.slack, xs,
+                                          partners, 0)
         c2 = cycles()
         stats[PHASE_COLLIDE] += c2 - c1
         if s_col <= s_loss and j_col != NONE:

@@ -261,10 +261,13 @@ def impact(i, j, tt, x0, v0, sups, k, nwc, partners, n_partners, at_start, w):
     if _binary(i, j, v0, n_c, rj, w):
         # i would run into where j stands still for the rest of i's step: its
         # step waits here while j moves off (j not yet advanced in this step),
-        # or, met during a leg, ends here with its velocity
-        if not (at_start and w.done[j]):
+        # or, met during a leg, ends here with its velocity; with clusters
+        # also at a leg's start (the two step together from the next step)
+        if prm.cluster or not (at_start and w.done[j]):
             return CUT, n_partners, 0
         # pressed on j, which has taken its step already: i's motion toward
         # where j stands is removed, and j carries i like a support
         remove_approach(i, v0, n_c, w)
+    if prm.cluster:
+        return RESELECT, n_partners, 0  # moving grains are never supports
     return RESELECT, add_partner(j, partners, n_partners), 0

@@ -24,6 +24,7 @@ from bedsim.core.neighbours import fill
 from bedsim.core.records import World
 from bedsim.core.state import FREE, LOCKED, NONE, RESTING, STALE
 from bedsim.core.step.buffers import BUFFER_OVERFLOW, GRID_OVERFLOW, OK, scratch_for
+from bedsim.core.step.cluster import ROOT, advance_cluster, find_clusters, in_cluster, make_cluster
 from bedsim.core.step.diagnostics import (
     PHASE_GRID,
     PHASE_MOVING,
@@ -60,6 +61,11 @@ def step_grain(i, t, w):
     t_from, h = w.resume[i, 0], w.resume[i, 1]
     if h < 0.0:  # not suspended: the whole step
         t_from, h = t, w.prm.dt
+        if w.grains.state[i] < RESTING and in_cluster(i, w):
+            c0 = cycles()
+            advance_cluster(w.cl[ROOT, i], t, w)
+            stats[PHASE_MOVING] += cycles() - c0
+            return NONE
         if w.grains.state[i] >= RESTING:
             c0 = cycles()
             starts = rest_step(i, t, w.grains, w.verdicts, w.grid, w.flow, w.prm, w.slack,
@@ -110,14 +116,18 @@ def run_steps(nsteps, step0, g, ver, grid, flow, prm, led):
     stack = np.empty(n, dtype=np.int64)
     done = np.zeros(n, dtype=np.bool_)
     resume = np.full((n, 2), -1.0)
+    cl = np.zeros((5, n), dtype=np.int64)
+    clu = make_cluster(n, prm.cluster != 0)
     for s in range(nsteps):
         t = (step0 + s) * prm.dt
         c0 = cycles()
         if fill(g.pos, n, grid.head, grid.nxt, grid.dims, grid.sizes) >= 0:
             return s, GRID_OVERFLOW, scr.fault
         done[:] = False
-        w = World(g, ver, grid, flow, prm, scr, led, step_slack(g, prm), step0 + s, done,
-                  resume)
+        slack = step_slack(g, prm)
+        if prm.cluster:
+            find_clusters(g, grid, prm, slack, scr.cand, cl)
+        w = World(g, ver, grid, flow, prm, scr, led, slack, step0 + s, done, resume, cl, clu)
         led.stats[PHASE_GRID] += cycles() - c0
         for i in range(n):
             if g.fixed[i] or done[i]:

@@ -27,12 +27,13 @@ from bedsim.core.jit import jit
 from bedsim.core.motion import remove_normal_velocity, tangential_mass
 
 (SRC_WEIGHT, SRC_DRAG, SRC_ADDED_MASS, SRC_ROLLING, SRC_SUPPORT, SRC_PROJECTION,
- SRC_IMPACT_REST, SRC_BINARY, SRC_PARTNER, SRC_REST, SRC_FALLBACK,
- N_SOURCES) = range(12)
+ SRC_IMPACT_REST, SRC_BINARY, SRC_PARTNER, SRC_REST, SRC_FALLBACK, SRC_CLUSTER,
+ N_SOURCES) = range(13)
 
 SOURCE_NAMES = ("weight", "drag", "added_mass", "rolling_inertia", "support_reactions",
                 "support_projections", "impacts_on_rest", "impacts_between_moving",
-                "partner_normal_removed", "brought_to_rest", "fallbacks")
+                "partner_normal_removed", "brought_to_rest", "fallbacks",
+                "contacts_between_moving")
 """Names of the sources, in the order of the ledger's rows. The test-only
 sink (``Params.planted_sink``) is deliberately booked nowhere, so that the
 ledger's remainder must show it."""
@@ -62,10 +63,16 @@ def stage_impulse(ctx, acc, lam, wgt, imp):
     ``lam`` [N] and acceleration ``acc`` (3,) [m/s2], as left by
     :func:`bedsim.core.step.forces.motion_accel`, split into the sources
     (module docstring) into ``imp`` (N_SOURCES, 3) [N s]."""
-    prm = ctx.prm
-    vol = ctx.grains.vol[ctx.i]
-    force = ctx.scr.work[10]
-    nrm = ctx.scr.nrm
+    book_stage(ctx.grains.vol[ctx.i], ctx.scr.work[10], ctx.scr.nrm, ctx.k, lam, acc, wgt,
+               ctx.prm, ctx.scr.work[11], imp)
+
+
+@jit
+def book_stage(vol, force, nrm, k, lam, acc, wgt, prm, a_t, imp):
+    """Book one RK4 stage (weight ``wgt`` [s]) of a grain of volume ``vol``
+    [m3]: ``force`` (3,) [N] drag plus weight, its ``k`` support normals
+    ``nrm`` and normal forces ``lam`` [N], its acceleration ``acc`` (3,)
+    [m/s2]; ``a_t`` (3,) is work space. Into ``imp`` (N_SOURCES, 3) [N s]."""
     w = vol * prm.rho_weight
     imp[SRC_WEIGHT, 0] += wgt * w * prm.gx
     imp[SRC_WEIGHT, 2] += wgt * w * prm.gz
@@ -73,16 +80,15 @@ def stage_impulse(ctx, acc, lam, wgt, imp):
     imp[SRC_DRAG, 1] += wgt * force[1]
     imp[SRC_DRAG, 2] += wgt * (force[2] - w * prm.gz)
     book(imp, SRC_ADDED_MASS, -wgt * vol * prm.cm_rho_f, acc)
-    if ctx.k == 0:
+    if k == 0:
         return
-    for s in range(ctx.k):
+    for s in range(k):
         for q in range(3):
             imp[SRC_SUPPORT, q] += wgt * lam[s] * nrm[s, q]
-    a_t = ctx.scr.work[11]
     for q in range(3):
         a_t[q] = acc[q]
-    remove_normal_velocity(a_t, nrm, ctx.k)
-    mt = tangential_mass(vol, ctx.k, nrm, prm.rho_s, prm.cm_rho_f, prm.noslip)
+    remove_normal_velocity(a_t, nrm, k)
+    mt = tangential_mass(vol, k, nrm, prm.rho_s, prm.cm_rho_f, prm.noslip)
     mn = vol * (prm.rho_s + prm.cm_rho_f)
     book(imp, SRC_ROLLING, -wgt * (mt - mn), a_t)
 

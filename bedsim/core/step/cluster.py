@@ -1,0 +1,946 @@
+"""Clusters of touching moving grains, stepped together
+(``collisions.moving: cluster``; docs/engine.md, "Clusters of touching moving
+grains").
+
+At the start of each step, moving grains that touch (surface gap below
+:func:`cluster_gap`) are joined into clusters. A cluster is advanced as one
+system over the step: each member rolls on its own resting or fixed supports
+(the vector form of docs/engine.md, "Constrained motion") and the members
+press on each other with normal forces ``lam_c >= 0`` found, at every RK4
+stage, from one small complementarity problem (:mod:`bedsim.core.lcp`):
+
+    g''_c = n_c . (a_a - a_b) + (|v_ab|^2 - (v_ab . n_c)^2) / |x_a - x_b|
+    g''_c >= 0,  lam_c >= 0,  lam_c g''_c = 0
+
+with ``a_p = A_p (F_p + sum_c s_pc lam_c n_c) + b_p`` affine in the forces
+(``A_p = P_T / M_t`` on supports, ``I / M_n`` in free flight), so that
+``g'' = W lam + q`` with the symmetric Delassus matrix ``W``. Each force acts
+on both grains of a pair with opposite signs: the momentum it carries from
+one to the other is booked on both (``contacts_between_moving``) and sums
+to zero.
+
+Events inside the cluster's step are handled in time order, as for one
+grain: a support that lets go (located on the members' paths), a new contact
+with a grain outside the cluster or the floor (located on each member's
+dense output). An impact on the bed is the law of a single grain; an impact
+on a moving grain outside the cluster is the binary impact, after which the
+cluster's step ends there if the member would run on into that grain (it
+joins the cluster at the next step). Velocities toward each other at touching
+pairs are removed by equal and opposite impulses from the same problem at
+the velocity level (inelastic: touching grains press, they do not collide).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bedsim.core.collisions import impact_on_rest, rebound_restitution, reduced, stokes_number
+from bedsim.core.geometry import min_image, surface_gap
+from bedsim.core.jit import jit
+from bedsim.core.lcp import solve_pgs
+from bedsim.core.motion import (
+    constrained_accel,
+    project_onto_supports,
+    remove_normal_velocity,
+    support_normal,
+    tangential_mass,
+)
+from bedsim.core.neighbours import gather
+from bedsim.core.records import Cluster, Motion, Scratch
+from bedsim.core.state import FLOOR, NONE, RESTING
+from bedsim.core.step.diagnostics import (
+    STAT_CLUSTER_CAP,
+    STAT_CLUSTER_CUTS,
+    STAT_CLUSTER_MEMBERS,
+    STAT_CLUSTER_PAIRS_DROPPED,
+    STAT_CLUSTER_STEPS,
+    STAT_DAMPED,
+    STAT_DEGENERATE,
+    STAT_LOSSES,
+    STAT_MOVING_STEPS,
+    STAT_REBOUNDS,
+)
+from bedsim.core.step.events import earliest_collision
+from bedsim.core.step.forces import grain_force, normal_mass, wake_list
+from bedsim.core.step.grain import settle_end, wrap_and_count
+from bedsim.core.step.impacts import _binary, log_impact, push_out, tangential_impact
+from bedsim.core.step.invalidate import TOUCH_TOL_SCALE
+from bedsim.core.step.momentum import (
+    N_SOURCES,
+    SRC_ADDED_MASS,
+    SRC_CLUSTER,
+    SRC_IMPACT_REST,
+    SRC_PROJECTION,
+    SRC_ROLLING,
+    SRC_SUPPORT,
+    add_into,
+    book,
+    book_contact_impulse,
+    book_stage,
+    clear,
+)
+from bedsim.core.step.supports import resting_contacts, select_supports
+
+MAX_MEMBERS = 24
+"""Grains in one cluster at most; touching grains beyond it stay apart
+(their contacts are binary impacts)."""
+
+MAX_MEMBER_PAIRS = 192
+"""Pairs of members that can meet within a step, in one cluster at most
+(beyond it a pair is counted in ``cluster_pairs_dropped``)."""
+
+MAX_PAIRS = 480
+"""Pairs in one cluster at most: those of members, then each member with the
+resting grains it touches besides its supports."""
+
+CLUSTER_EVENTS = 12
+"""Events per member in one cluster's step at most (as for one grain); a
+cluster that reaches it ends its step where it is, with its velocities
+(``cluster_event_cap_hits``)."""
+
+ROOT, SIZE, FIRST, NEXT, TAIL = 0, 1, 2, 3, 4
+
+CONTINUE, CUT = 0, 1
+
+SEPARATING = 1e-9
+"""Normal relative speed [m/s] above which a touching pair separates (it
+does not press)."""
+
+
+@jit
+def cluster_gap(prm):
+    """Largest surface gap [m] at which two moving grains join a cluster:
+    what gravity closes in a step, ``g dt^2 / 2``, and at least the contact
+    searches' ``TOUCH_TOL_SCALE`` tolerances."""
+    gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
+    return max(TOUCH_TOL_SCALE * prm.tol, 0.5 * gmag * prm.dt * prm.dt)
+
+
+@jit
+def make_cluster(n, on):
+    """The work arrays of a cluster's step for a bed of ``n`` grains (tiny
+    ones when clusters are off, ``on`` False)."""
+    m = MAX_MEMBERS if on else 1
+    p = MAX_PAIRS if on else 1
+    lw = 2 * n + 2 if on else 1
+    return Cluster(np.empty(m, dtype=np.int64), np.empty((m, 2), dtype=np.int64),
+                   np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64),
+                   np.zeros((m, lw), dtype=np.int64), np.empty(p, dtype=np.int64),
+                   np.empty(p, dtype=np.int64), np.zeros(p, dtype=np.bool_),
+                   np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3)),
+                   np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((4, m, 3)),
+                   np.zeros((4, m, 3)), np.zeros((m, 3)), np.zeros((m, 3)),
+                   np.zeros((m, 3)), np.zeros((m, 2, 3)), np.zeros((m, 2)),
+                   np.zeros((m, 2)), np.zeros(m), np.zeros(m), np.zeros((p, 3)),
+                   np.zeros((p, 3)), np.zeros((p, 3)), np.zeros(p), np.zeros((p, p)),
+                   np.zeros(p), np.zeros((2, N_SOURCES, 3)), np.zeros((4, 3)),
+                   np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(p, dtype=np.bool_),
+                   np.zeros(p, dtype=np.int64), np.zeros(p), np.zeros(p),
+                   np.zeros(p, dtype=np.int64), np.zeros((m, 3)), np.zeros(2, dtype=np.int64))
+
+
+@jit
+def _moving(g, i):
+    return g.state[i] < RESTING and not g.fixed[i]
+
+
+@jit
+def _static(g, j):
+    return j == FLOOR or g.state[j] >= RESTING or g.fixed[j]
+
+
+@jit
+def _root(cl, i):
+    while cl[ROOT, i] != i:
+        cl[ROOT, i] = cl[ROOT, cl[ROOT, i]]
+        i = cl[ROOT, i]
+    return i
+
+
+@jit
+def meet_reach(va, vb, prm):
+    """The largest surface gap [m] at which two moving grains at speeds
+    ``va``, ``vb`` [m/s] can meet within a step: the cluster gap plus their
+    displacements (with a bound on the path's bend)."""
+    gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
+    return cluster_gap(prm) + (va + vb) * prm.dt + 20.0 * gmag * prm.dt * prm.dt
+
+
+@jit
+def _speed(v, i):
+    return math.sqrt(v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
+
+
+@jit
+def find_clusters(g, grid, prm, slack, cand, cl):
+    """Join the moving grains that touch, or can meet within the step
+    (:func:`meet_reach`), into clusters of at most ``MAX_MEMBERS``
+    (union-find over such pairs, in index order; ``slack`` [m] bounds any
+    grain's motion in the step). Leaves
+    in ``cl`` (5, N): each grain's cluster root, the root's size, and the
+    members of each cluster of two or more as a list in index order
+    (``FIRST`` at the root, ``NEXT`` per member; ``NONE`` ends it)."""
+    n = g.pos.shape[0]
+    gap_max = cluster_gap(prm)
+    for i in range(n):
+        cl[ROOT, i] = i
+        cl[SIZE, i] = 1
+        cl[FIRST, i] = NONE
+        cl[NEXT, i] = NONE
+    for i in range(n):
+        if not _moving(g, i):
+            continue
+        r = g.radius[i]
+        reach = r + prm.r_max + gap_max + 2.0 * slack
+        x = g.pos[i]
+        m = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, grid.head, grid.nxt,
+                   grid.dims, grid.sizes, cand)
+        for p in range(max(m, 0)):
+            j = cand[p]
+            if j <= i or not _moving(g, j):
+                continue
+            if (surface_gap(x, r, j, g.pos, g.radius, prm.length, prm.width)
+                    >= meet_reach(_speed(g.vel, i), _speed(g.vel, j), prm)):
+                continue
+            a = _root(cl, i)
+            b = _root(cl, j)
+            if a == b or cl[SIZE, a] + cl[SIZE, b] > MAX_MEMBERS:
+                continue
+            if b < a:
+                a, b = b, a
+            cl[ROOT, b] = a
+            cl[SIZE, a] += cl[SIZE, b]
+    for i in range(n):
+        if not _moving(g, i):
+            continue
+        a = _root(cl, i)
+        cl[ROOT, i] = a
+        if cl[SIZE, a] < 2:
+            continue
+        if cl[FIRST, a] == NONE:
+            cl[FIRST, a] = i
+        else:
+            cl[NEXT, cl[TAIL, a]] = i
+        cl[TAIL, a] = i
+
+
+@jit
+def in_cluster(i, w):
+    """Is moving grain ``i`` a member of a cluster of two or more?"""
+    return w.prm.cluster != 0 and w.cl[SIZE, w.cl[ROOT, i]] >= 2
+
+
+@jit
+def _member_scratch(c, m, scr):
+    return Scratch(scr.cand, c.wc[m], scr.idx, scr.nrm, scr.dinv, scr.fac, scr.mk, scr.rt,
+                   scr.work, scr.imp, scr.pend, scr.fault)
+
+
+@jit
+def _member_ctx(c, m, w):
+    return Motion(c.m[m], c.sups[m], c.k[m], c.nwc[m], w.grains, w.flow, w.prm,
+                  _member_scratch(c, m, w.scr))
+
+
+@jit
+def _inverse_mass(vec, nrm, k, mn, mt, out):
+    """``out = A vec``: the acceleration [m/s2] a force ``vec`` [N] gives a
+    grain on ``k`` supports (normals ``nrm``): ``P_T vec / M_t``, or
+    ``vec / M_n`` in free flight."""
+    for q in range(3):
+        out[q] = vec[q]
+    if k == 0:
+        for q in range(3):
+            out[q] /= mn
+        return
+    remove_normal_velocity(out, nrm, k)
+    for q in range(3):
+        out[q] /= mt
+
+
+@jit
+def _frames(c, nm, x, w):
+    """Each member's support normals, ``1 / d`` and masses at states ``x``."""
+    g, prm = w.grains, w.prm
+    for m in range(nm):
+        i = c.m[m]
+        for s in range(c.k[m]):
+            _gap, c.dinv[m, s] = support_normal(x[m], g.radius[i], c.sups[m, s], g.pos,
+                                                g.radius, prm.length, prm.width, c.nrm[m], s)
+        c.mn[m] = normal_mass(i, g.vol, prm)
+        c.mt[m] = (tangential_mass(g.vol[i], c.k[m], c.nrm[m], prm.rho_s, prm.cm_rho_f,
+                                   prm.noslip) if c.k[m] > 0 else c.mn[m])
+
+
+@jit
+def _pair_normal(c, p, x, v, w):
+    """Normal of pair ``p`` (from ``pb``, or the resting grain ``pj``,
+    toward ``pa``) into ``c.pn[p]``; returns ``(gap [m], normal relative
+    speed [m/s], centre distance [m] (inf: the floor), |v_ab|^2 [m2/s2])``."""
+    g, prm = w.grains, w.prm
+    a, b = c.pa[p], c.pb[p]
+    if b < 0:
+        gap, dinv = support_normal(x[a], g.radius[c.m[a]], c.pj[p], g.pos, g.radius,
+                                   prm.length, prm.width, c.pn, p)
+        vn = v[a, 0] * c.pn[p, 0] + v[a, 1] * c.pn[p, 1] + v[a, 2] * c.pn[p, 2]
+        v2 = v[a, 0] ** 2 + v[a, 1] ** 2 + v[a, 2] ** 2
+        return gap, vn, (1.0 / dinv if dinv > 0.0 else np.inf), v2
+    dx = min_image(x[a, 0] - x[b, 0], prm.length)
+    dy = min_image(x[a, 1] - x[b, 1], prm.width)
+    dz = x[a, 2] - x[b, 2]
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    c.pn[p, 0], c.pn[p, 1], c.pn[p, 2] = dx / dist, dy / dist, dz / dist
+    vn = 0.0
+    v2 = 0.0
+    for q in range(3):
+        dv = v[a, q] - v[b, q]
+        vn += dv * c.pn[p, q]
+        v2 += dv * dv
+    return dist - g.radius[c.m[a]] - g.radius[c.m[b]], vn, dist, v2
+
+
+@jit
+def _solve_pairs(c, npairs, use):
+    """Solve the complementarity problem of the pairs in ``use`` (free term
+    ``c.q``, warm start and result ``c.lc``; 0 for the others). Its matrix,
+    built on the pairs in use only, holds each pair's normal response to
+    the others' unit forces, from ``c.ana``/``c.anb`` (``A n`` of each
+    side)."""
+    nu = 0
+    for p in range(npairs):
+        if use[p]:
+            c.ix[nu] = p
+            nu += 1
+        else:
+            c.lc[p] = 0.0
+    if nu == 0:
+        return
+    for u in range(nu):
+        p = c.ix[u]
+        c.qc[u] = c.q[p]
+        c.lcc[u] = c.lc[p]
+        ap, bp = c.pa[p], c.pb[p]
+        for v in range(nu):
+            e = c.ix[v]
+            ae, be = c.pa[e], c.pb[e]
+            s = 0.0
+            if ap == ae or ap == be:
+                da = c.ana[p, 0] * c.pn[e, 0] + c.ana[p, 1] * c.pn[e, 1] + c.ana[p, 2] * c.pn[e, 2]
+                s += da if ap == ae else -da
+            if bp >= 0 and (bp == ae or bp == be):
+                db = c.anb[p, 0] * c.pn[e, 0] + c.anb[p, 1] * c.pn[e, 1] + c.anb[p, 2] * c.pn[e, 2]
+                s += db if bp == be else -db
+            c.wmat[u, v] = s
+    solve_pgs(c.wmat, c.qc, nu, c.lcc, 1e-10)
+    for u in range(nu):
+        c.lc[c.ix[u]] = c.lcc[u]
+
+
+@jit
+def _pair_forces(c, nm, npairs, out):
+    """``out[m]`` (M, 3): the sum of the pairs' ``c.lc`` along their normals
+    on each member (``+`` on ``pa``, ``-`` on ``pb``); the part from resting
+    grains in ``c.fs``."""
+    for m in range(nm):
+        for q in range(3):
+            out[m, q] = 0.0
+            c.fs[m, q] = 0.0
+    for p in range(npairs):
+        a, b = c.pa[p], c.pb[p]
+        for q in range(3):
+            out[a, q] += c.lc[p] * c.pn[p, q]
+            if b >= 0:
+                out[b, q] -= c.lc[p] * c.pn[p, q]
+            else:
+                c.fs[a, q] += c.lc[p] * c.pn[p, q]
+
+
+@jit
+def cluster_accel(c, nm, npairs, x, v, t, w, acc):
+    """Accelerations ``acc`` (M, 3) [m/s2] of the members at states (x, v) at
+    ``t`` [s]: the forces ``c.f``, the pairs' forces ``c.fi`` (from the
+    complementarity problem of the module docstring, ``c.lc``), the
+    supports' normal forces ``c.lam``. Returns False for a degenerate
+    support pair (member's index + 1 in ``c.k``'s sign: see the caller)."""
+    g, prm = w.grains, w.prm
+    _frames(c, nm, x, w)
+    for m in range(nm):
+        i = c.m[m]
+        grain_force(i, x[m], v[m], t, c.nwc[m], g, w.flow, prm, _member_scratch(c, m, w.scr),
+                    c.f[m])
+        if not constrained_accel(c.f[m], v[m], c.nrm[m], c.dinv[m], c.k[m], c.mn[m], c.mt[m],
+                                 acc[m], c.lam[m]):
+            c.tmp[0, 0] = m
+            return False
+    for p in range(npairs):
+        c.use[p] = c.act[p]
+        if not c.use[p]:
+            c.q[p] = 0.0
+            c.lc[p] = 0.0
+            continue
+        a, b = c.pa[p], c.pb[p]
+        _gap, vn, dist, v2 = _pair_normal(c, p, x, v, w)
+        c.q[p] = (acc[a, 0] * c.pn[p, 0] + acc[a, 1] * c.pn[p, 1] + acc[a, 2] * c.pn[p, 2]
+                  + (v2 - vn * vn) / dist)
+        _inverse_mass(c.pn[p], c.nrm[a], c.k[a], c.mn[a], c.mt[a], c.ana[p])
+        if b >= 0:
+            c.q[p] -= acc[b, 0] * c.pn[p, 0] + acc[b, 1] * c.pn[p, 1] + acc[b, 2] * c.pn[p, 2]
+            _inverse_mass(c.pn[p], c.nrm[b], c.k[b], c.mn[b], c.mt[b], c.anb[p])
+    _solve_pairs(c, npairs, c.use)
+    _pair_forces(c, nm, npairs, c.fi)
+    tot = c.tmp[1]
+    for m in range(nm):
+        for q in range(3):
+            tot[q] = c.f[m, q] + c.fi[m, q]
+        constrained_accel(tot, v[m], c.nrm[m], c.dinv[m], c.k[m], c.mn[m], c.mt[m], acc[m],
+                          c.lam[m])
+    return True
+
+
+@jit
+def cluster_rk4(c, nm, npairs, x0, v0, t, h, x1, v1, w, imp):
+    """One classical RK4 step of size ``h`` [s] of the whole cluster from
+    (x0, v0) at ``t``, into (x1, v1) (not yet projected), every member's
+    impulses by source with the stage weights into ``imp`` (cleared first).
+    Returns False for a degenerate support pair."""
+    g, prm = w.grains, w.prm
+    clear(imp)
+    a_t = c.tmp[2]
+    for stage in range(4):
+        f = 0.0 if stage == 0 else (0.5 if stage < 3 else 1.0)
+        for m in range(nm):
+            for q in range(3):
+                if stage == 0:
+                    c.xs[m, q] = x0[m, q]
+                    c.vs[m, q] = v0[m, q]
+                else:
+                    c.xs[m, q] = x0[m, q] + f * h * c.kv[stage - 1, m, q]
+                    c.vs[m, q] = v0[m, q] + f * h * c.ka[stage - 1, m, q]
+                c.kv[stage, m, q] = c.vs[m, q]
+        if not cluster_accel(c, nm, npairs, c.xs, c.vs, t + f * h, w, c.ka[stage]):
+            return False
+        wgt = h / 6.0 * (1.0 if stage == 0 or stage == 3 else 2.0)
+        for m in range(nm):
+            book_stage(g.vol[c.m[m]], c.f[m], c.nrm[m], c.k[m], c.lam[m], c.ka[stage, m], wgt,
+                       prm, a_t, imp)
+            for q in range(3):
+                imp[SRC_CLUSTER, q] += wgt * (c.fi[m, q] - c.fs[m, q])
+                imp[SRC_SUPPORT, q] += wgt * c.fs[m, q]
+    for m in range(nm):
+        for q in range(3):
+            x1[m, q] = x0[m, q] + h / 6.0 * (c.kv[0, m, q] + 2.0 * c.kv[1, m, q]
+                                             + 2.0 * c.kv[2, m, q] + c.kv[3, m, q])
+            v1[m, q] = v0[m, q] + h / 6.0 * (c.ka[0, m, q] + 2.0 * c.ka[1, m, q]
+                                             + 2.0 * c.ka[2, m, q] + c.ka[3, m, q])
+    return True
+
+
+@jit
+def _onto_own_supports(c, nm, x, v, w, imp):
+    """Every member onto its supports (centre and velocity), the supports'
+    impulse booked in ``imp``."""
+    g, prm = w.grains, w.prm
+    for m in range(nm):
+        if c.k[m] == 0:
+            continue
+        i = c.m[m]
+        project_onto_supports(x[m], g.radius[i], c.sups[m], c.k[m], g.pos, g.radius, prm.length,
+                              prm.width, c.nrm[m])
+        d0, d1, d2 = remove_normal_velocity(v[m], c.nrm[m], c.k[m])
+        m_s = prm.rho_s * g.vol[i]
+        imp[SRC_PROJECTION, 0] -= m_s * d0
+        imp[SRC_PROJECTION, 1] -= m_s * d1
+        imp[SRC_PROJECTION, 2] -= m_s * d2
+
+
+@jit
+def _separate(c, nm, npairs, x, v, w, imp):
+    """Positions: pairs that overlap are moved apart along their normal
+    (in inverse proportion to the masses) and the members put back on their
+    supports, a few rounds, until no pair overlaps by more than a tenth of
+    the tolerance. The velocities are not changed (but for the projection
+    onto the supports, booked)."""
+    g, prm = w.grains, w.prm
+    for _round in range(30):
+        worst = 0.0
+        for p in range(npairs):
+            gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
+            if gap >= 0.0:
+                continue
+            worst = max(worst, -gap)
+            a, b = c.pa[p], c.pb[p]
+            if b < 0:
+                for q in range(3):
+                    x[a, q] -= gap * c.pn[p, q]
+                continue
+            wa = 0.0 if c.k[a] == 2 else 1.0 / g.vol[c.m[a]]
+            wb = 0.0 if c.k[b] == 2 else 1.0 / g.vol[c.m[b]]
+            if wa + wb == 0.0:
+                wa = wb = 1.0
+            for q in range(3):
+                x[a, q] -= gap * wa / (wa + wb) * c.pn[p, q]
+                x[b, q] += gap * wb / (wa + wb) * c.pn[p, q]
+        _onto_own_supports(c, nm, x, v, w, imp)
+        if worst < 0.1 * prm.tol:
+            return
+
+
+@jit
+def _restitution(c, p, vn, w):
+    """The restitution of pair ``p`` approaching at ``vn`` [m/s] (< 0): the
+    law of docs/engine.md, "Collisions", with the reduced mass and radius of
+    two members, or that of a member on a resting grain (no rebound for a
+    member rolling on supports)."""
+    g, prm = w.grains, w.prm
+    a, b = c.pa[p], c.pb[p]
+    i = c.m[a]
+    m_a = prm.rho_s * g.vol[i]
+    if b >= 0:
+        j = c.m[b]
+        st = stokes_number(reduced(m_a, prm.rho_s * g.vol[j]), vn, prm.mu,
+                           reduced(g.radius[i], g.radius[j]))
+    else:
+        if c.k[a] > 0:
+            return 0.0
+        rj = np.inf if c.pj[p] == FLOOR else g.radius[c.pj[p]]
+        st = stokes_number(m_a, vn, prm.mu, reduced(g.radius[i], rj))
+    return max(0.0, rebound_restitution(st, prm))
+
+
+@jit
+def cluster_impulses(c, nm, npairs, x, v, w, imp):
+    """Remove the velocities toward each other of touching pairs by equal
+    and opposite impulses ``J_c >= 0`` [N s]: the complementarity problem
+    ``(1 + e_c) v_n + W J >= 0`` at the velocity level, ``e_c`` from the
+    restitution law on the pair's approach speed (0 for a press). Each member's
+    velocity changes by ``A_p sum_c s_pc J_c n_c``; the impulses are booked
+    by source as a stage of :func:`cluster_rk4` is."""
+    g, prm = w.grains, w.prm
+    gap_max = cluster_gap(prm)
+    _frames(c, nm, x, w)
+    use = c.use
+    need = False
+    for p in range(npairs):
+        gap, vn, _d, _v2 = _pair_normal(c, p, x, v, w)
+        c.q[p] = vn
+        c.lc[p] = 0.0
+        use[p] = gap < gap_max
+        if use[p] and vn < 0.0:
+            # an approach, not a press: the restitution law on it
+            c.q[p] = (1.0 + _restitution(c, p, vn, w)) * vn
+        if use[p]:
+            need = need or vn < 0.0
+            a, b = c.pa[p], c.pb[p]
+            _inverse_mass(c.pn[p], c.nrm[a], c.k[a], c.mn[a], c.mt[a], c.ana[p])
+            if b >= 0:
+                _inverse_mass(c.pn[p], c.nrm[b], c.k[b], c.mn[b], c.mt[b], c.anb[p])
+        else:
+            c.q[p] = 0.0
+    if not need:
+        return
+    _solve_pairs(c, npairs, use)
+    _pair_forces(c, nm, npairs, c.fi)
+    dv = c.tmp[2]
+    for m in range(nm):
+        i = c.m[m]
+        _inverse_mass(c.fi[m], c.nrm[m], c.k[m], c.mn[m], c.mt[m], dv)
+        vol = g.vol[i]
+        # the pairs' impulses (those of resting grains with the supports');
+        # the supports take the normal part of the total; the fluid's added
+        # mass and the rolling inertia their shares of the change
+        # (docs/engine.md)
+        for q in range(3):
+            imp[SRC_CLUSTER, q] += c.fi[m, q] - c.fs[m, q]
+            imp[SRC_PROJECTION, q] += c.fs[m, q]
+            if c.k[m] > 0:
+                imp[SRC_PROJECTION, q] -= c.fi[m, q] - c.mt[m] * dv[q]
+        book(imp, SRC_ADDED_MASS, -vol * prm.cm_rho_f, dv)
+        if c.k[m] > 0:
+            book(imp, SRC_ROLLING, -(c.mt[m] - c.mn[m]), dv)
+        for q in range(3):
+            v[m, q] += dv[q]
+
+
+@jit
+def _activate(c, nm, x, v, w):
+    """At the start of a leg at (x, v): the resting and fixed grains (and the
+    floor) each member touches besides its supports become pairs of it
+    (after the pairs of members, ``c.cnt``), and the pairs that press are
+    marked: touching and not separating. The others are watched for a
+    contact inside the leg (:func:`_open_gap`). Returns the number of pairs."""
+    g, prm, scr = w.grains, w.prm, w.scr
+    gap_max = cluster_gap(prm)
+    npairs = c.cnt[0]
+    for m in range(nm):
+        i = c.m[m]
+        kt = resting_contacts(i, x[m], g.radius[i], g, w.grid, prm, w.slack, scr, False,
+                              TOUCH_TOL_SCALE)
+        for s in range(max(kt, 0)):
+            j = scr.idx[s]
+            if j == c.sups[m, 0] or (c.k[m] == 2 and j == c.sups[m, 1]):
+                continue
+            if npairs >= c.pa.shape[0]:
+                w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
+                break
+            c.pa[npairs] = m
+            c.pb[npairs] = -1
+            c.pj[npairs] = j
+            npairs += 1
+    c.cnt[1] = npairs
+    for p in range(npairs):
+        gap, vn, _d, _v2 = _pair_normal(c, p, x, v, w)
+        c.act[p] = gap < gap_max and vn <= SEPARATING
+        c.lc[p] = 0.0
+    return npairs
+
+
+@jit
+def _open_gap(c, npairs, x, v, w):
+    """The smallest gap [m] at (x, v) among the pairs that did not press when
+    the leg began (``inf`` if none)."""
+    gmin = np.inf
+    for p in range(npairs):
+        if not c.act[p]:
+            gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
+            gmin = min(gmin, gap)
+    return gmin
+
+
+@jit
+def _locate_pair_contact(c, nm, npairs, t, h, w):
+    """The first time in ``(0, h]`` at which a pair that did not press when
+    the leg from (``c.x0``, ``c.v0``) at ``t`` began comes into contact
+    (its gap is negative at ``h``): bisection on the unsettled RK4 states,
+    to ``1e-9 dt``."""
+    lo = 0.0
+    hi = h
+    for _it in range(40):
+        if hi - lo < 1e-9 * w.prm.dt:
+            break
+        mid = 0.5 * (lo + hi)
+        cluster_rk4(c, nm, npairs, c.x0, c.v0, t, mid, c.xt, c.vt, w, c.imp[1])
+        if _open_gap(c, npairs, c.xt, c.vt, w) < 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+@jit
+def _settle(c, nm, npairs, x, v, t, w, imp, start):
+    """The end of a cluster's leg at (x, v) at ``t``: onto the supports, pairs
+    apart, no approach at touching pairs; then (``start``: for the leg that
+    begins there, the pairs that press) the forces there. Returns
+    ``(smallest support force [N], its member)`` (``inf, -1`` without
+    supports; ``-inf`` for a degenerate pair)."""
+    _onto_own_supports(c, nm, x, v, w, imp)
+    _separate(c, nm, npairs, x, v, w, imp)
+    cluster_impulses(c, nm, npairs, x, v, w, imp)
+    if start:
+        npairs = _activate(c, nm, x, v, w)
+    if not cluster_accel(c, nm, npairs, x, v, t, w, c.acc):
+        return -np.inf, int(c.tmp[0, 0])
+    lmin = np.inf
+    mmin = -1
+    for m in range(nm):
+        for s in range(c.k[m]):
+            if c.lam[m, s] < lmin:
+                lmin = c.lam[m, s]
+                mmin = m
+    return lmin, mmin
+
+
+@jit
+def _path(c, nm, npairs, x0, v0, t, s, x1, v1, w, imp):
+    """The cluster's state a time ``s`` [s] into the leg from (x0, v0) at
+    ``t``, settled, into (x1, v1) with its impulses in ``imp``; returns
+    :func:`_settle`'s result."""
+    if s == 0.0:
+        for m in range(nm):
+            for q in range(3):
+                x1[m, q] = x0[m, q]
+                v1[m, q] = v0[m, q]
+        clear(imp)
+    elif not cluster_rk4(c, nm, npairs, x0, v0, t, s, x1, v1, w, imp):
+        return -np.inf, int(c.tmp[0, 0])
+    return _settle(c, nm, npairs, x1, v1, t + s, w, imp, False)
+
+
+@jit
+def _reselect(c, m, x, v, t, w):
+    """Member ``m``'s supports afresh among its resting and fixed contacts
+    at (x, v), for the force on it with its pairs' forces (``c.fi``), and
+    onto them (booked in ``w.scr.pend``). Returns whether the choice was
+    ambiguous."""
+    g, prm, scr = w.grains, w.prm, w.scr
+    i = c.m[m]
+    r = g.radius[i]
+    kt = resting_contacts(i, x, r, g, w.grid, prm, w.slack, scr)
+    if kt < 0:
+        kt = 0
+    force = c.tmp[3]
+    grain_force(i, x, v, t, c.nwc[m], g, w.flow, prm, _member_scratch(c, m, scr), force)
+    for q in range(3):
+        force[q] += c.fi[m, q]
+    best = np.empty(2, dtype=np.int64)
+    n, amb = select_supports(i, force, v, kt, g.vol, prm, scr, best)
+    for s in range(2):
+        c.sups[m, s] = scr.idx[best[s]] if s < n else NONE
+    c.k[m] = n
+    if n > 0:
+        project_onto_supports(x, r, c.sups[m], n, g.pos, g.radius, prm.length, prm.width,
+                              c.nrm[m])
+        d0, d1, d2 = remove_normal_velocity(v, c.nrm[m], n)
+        m_s = prm.rho_s * g.vol[i]
+        scr.pend[SRC_PROJECTION, 0] -= m_s * d0
+        scr.pend[SRC_PROJECTION, 1] -= m_s * d1
+        scr.pend[SRC_PROJECTION, 2] -= m_s * d2
+    return amb
+
+
+@jit
+def _impact(c, nm, npairs, m, j, tt, w):
+    """Member ``m`` of the cluster at its state (``c.x0``, ``c.v0``) has met
+    grain ``j`` outside the cluster, or the floor: set it just in contact and
+    apply the impact (docs/engine.md, "Collisions"), then remove any
+    approach the change gives its pairs. Returns ``CONTINUE`` or ``CUT``
+    (the member would run on into a moving grain that stands where it is)."""
+    g, prm, scr, stats = w.grains, w.prm, w.scr, w.ledger.stats
+    i = c.m[m]
+    r = g.radius[i]
+    x0 = c.x0[m]
+    v0 = c.v0[m]
+    nrm = c.tmp[0:1]
+    if j == FLOOR:
+        nrm[0, 0], nrm[0, 1], nrm[0, 2] = 0.0, 0.0, 1.0
+        rj = np.inf
+    else:
+        support_normal(x0, r, j, g.pos, g.radius, prm.length, prm.width, nrm, 0)
+        rj = g.radius[j]
+    n_c = nrm[0].copy()
+    overlap = -surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
+    if overlap > 0.0:
+        push_out(x0, r, overlap, n_c, c.sups[m], c.k[m], g, prm)
+    outcome = CONTINUE
+    if _static(g, j):
+        m_s = prm.rho_s * g.vol[i]
+        m_n = normal_mass(i, g.vol, prm)
+        vn = -(v0[0] * n_c[0] + v0[1] * n_c[1] + v0[2] * n_c[2])
+        e = rebound_restitution(stokes_number(m_s, vn, prm.mu, reduced(r, rj)), prm)
+        rebound = c.k[m] == 0 and e >= 0.0
+        log_impact(w.ledger, tt, i, j, x0, vn, rebound, c.k[m])
+        e_eff = e if rebound else 0.0
+        app = impact_on_rest(v0, n_c, e_eff)
+        book_contact_impulse(scr.pend, SRC_IMPACT_REST, m_s, m_n, m_n * (1.0 + e_eff) * app,
+                             n_c)
+        if c.k[m] == 0 and prm.friction > 0.0:
+            tangential_impact(v0, n_c, m_n * (1.0 + e_eff) * app, m_n, m_s, prm, scr)
+        if rebound:
+            stats[STAT_REBOUNDS] += 1
+        else:
+            stats[STAT_DAMPED] += 1
+            _reselect(c, m, x0, v0, tt, w)
+    else:
+        if _binary(i, j, v0, n_c, rj, w):
+            outcome = CUT
+    cluster_impulses(c, nm, npairs, c.x0, c.v0, w, scr.pend)
+    return outcome
+
+
+@jit
+def _gather(root, t, w):
+    """The members of the cluster of ``root`` into ``w.clu`` with their
+    states and supports (resting or fixed ones only: the others are members
+    or will be met), their wake candidates and their touching pairs.
+    Returns ``(members, pairs)``."""
+    g, prm, c = w.grains, w.prm, w.clu
+    nm = 0
+    i = w.cl[FIRST, root]
+    while i != NONE:
+        c.m[nm] = i
+        w.done[i] = True
+        for q in range(3):
+            c.x0[nm, q] = g.pos[i, q]
+            c.v0[nm, q] = g.vel[i, q]
+        k = 0
+        for s in range(g.state[i] - 1):
+            sp = g.sup[i, s]
+            if _static(g, sp):
+                c.sups[nm, k] = sp
+                k += 1
+        for s in range(k, 2):
+            c.sups[nm, s] = NONE
+        c.k[nm] = k
+        nm += 1
+        i = w.cl[NEXT, i]
+    gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
+    for m in range(nm):
+        i = c.m[m]
+        c.nwc[m] = 0
+        if prm.drag_on and prm.wake_on:
+            vmag = math.sqrt(c.v0[m, 0] ** 2 + c.v0[m, 1] ** 2 + c.v0[m, 2] ** 2)
+            margin = vmag * prm.dt + 10.0 * gmag * prm.dt * prm.dt + w.slack
+            c.nwc[m] = wake_list(i, c.x0[m], g.radius[i], margin, g, w.grid, prm,
+                                 _member_scratch(c, m, w.scr))
+    # every pair of members that can meet within the step (a member's
+    # collision search passes over the other members)
+    npairs = 0
+    for a in range(nm):
+        for b in range(a + 1, nm):
+            if npairs >= MAX_MEMBER_PAIRS:
+                w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
+                continue
+            c.pa[npairs] = a
+            c.pb[npairs] = b
+            gap, _vn, _d, _v2 = _pair_normal(c, npairs, c.x0, c.v0, w)
+            if gap < meet_reach(_speed(c.v0, a), _speed(c.v0, b), prm):
+                npairs += 1
+    c.cnt[0] = npairs
+    c.cnt[1] = npairs
+    return nm, npairs
+
+
+@jit
+def _locate_loss(c, nm, npairs, t, h, w):
+    """The first time in ``(0, h]`` at which a support force turns negative
+    on the cluster's leg from (``c.x0``, ``c.v0``) at ``t``; the state just
+    past it in (``c.x1``, ``c.v1``) with its impulses in ``c.imp[0]``.
+    Bisection on settled path points. Returns ``(time, member)``."""
+    lo = 0.0
+    hi = h
+    m_hi = -1
+    for _it in range(40):
+        if hi - lo < 1e-9 * w.prm.dt:
+            break
+        mid = 0.5 * (lo + hi)
+        lmin, mm = _path(c, nm, npairs, c.x0, c.v0, t, mid, c.xt, c.vt, w, c.imp[1])
+        if lmin < 0.0:
+            hi = mid
+            m_hi = mm
+        else:
+            lo = mid
+    lmin, mm = _path(c, nm, npairs, c.x0, c.v0, t, hi, c.x1, c.v1, w, c.imp[0])
+    return hi, (mm if lmin < 0.0 else m_hi)
+
+
+@jit
+def _first_collision(c, nm, s_end, w):
+    """The first new contact of any member with a grain outside the cluster
+    or the floor along its leg of ``s_end`` [s] from ``c.x0`` to ``c.x1``.
+    Returns ``(s, member, grain)``; ``s = inf`` if none."""
+    s_col = np.inf
+    m_col = -1
+    j_col = NONE
+    xs = c.tmp[3]
+    for m in range(nm):
+        ctx = _member_ctx(c, m, w)
+        s, j = earliest_collision(c.x0[m], c.v0[m], s_end, c.x1[m], c.v1[m], ctx, w.grid,
+                                  w.slack, xs, c.m, nm)
+        if j != NONE and s < s_col:
+            s_col, m_col, j_col = s, m, j
+    return s_col, m_col, j_col
+
+
+@jit
+def advance_cluster(root, t, w):
+    """The cluster of ``root`` through the step that begins at ``t`` [s]: its
+    members advanced together (module docstring), every event in time
+    order, written back at the step's end (or where it was cut)."""
+    prm, stats, c = w.prm, w.ledger.stats, w.clu
+    nm, npairs = _gather(root, t, w)
+    stats[STAT_CLUSTER_STEPS] += 1
+    stats[STAT_CLUSTER_MEMBERS] += nm
+    stats[STAT_MOVING_STEPS] += nm
+    x_start = np.empty(nm)
+    for m in range(nm):
+        x_start[m] = c.x0[m, 0]
+    clear(w.scr.pend)
+    cluster_impulses(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
+    h = prm.dt
+    tt = t
+    reselected = np.zeros(nm, dtype=np.bool_)
+    ended = False
+    for _ev in range(CLUSTER_EVENTS * nm):
+        # supports that do not push where the leg starts are chosen afresh
+        lmin0, m0 = _settle(c, nm, npairs, c.x0, c.v0, tt, w, w.scr.pend, True)
+        npairs = c.cnt[1]
+        if lmin0 == -np.inf:
+            stats[STAT_DEGENERATE] += 1
+            c.k[m0] = 1
+            continue
+        if lmin0 < 0.0 and not reselected[m0]:
+            reselected[m0] = True
+            stats[STAT_LOSSES] += 1
+            _reselect(c, m0, c.x0[m0], c.v0[m0], tt, w)
+            continue
+        lmin, mloss = _path(c, nm, npairs, c.x0, c.v0, tt, h, c.x1, c.v1, w, c.imp[0])
+        if lmin == -np.inf:
+            stats[STAT_DEGENERATE] += 1
+            c.k[mloss] = 1
+            continue
+        s_end = h
+        if lmin < 0.0 and lmin0 >= 0.0:
+            s_end, mloss = _locate_loss(c, nm, npairs, tt, h, w)
+        # a pair that did not press meets inside the leg: the leg ends there
+        # (the next one starts with their approach removed, pressing)
+        cluster_rk4(c, nm, npairs, c.x0, c.v0, tt, s_end, c.xt, c.vt, w, c.imp[1])
+        if _open_gap(c, npairs, c.xt, c.vt, w) < 0.0:
+            s_pair = _locate_pair_contact(c, nm, npairs, tt, s_end, w)
+            _path(c, nm, npairs, c.x0, c.v0, tt, s_pair, c.x1, c.v1, w, c.imp[0])
+            s_end = s_pair
+            lmin = 0.0  # (no support lost)
+        s_col, m_col, j_col = _first_collision(c, nm, s_end, w)
+        if j_col != NONE and s_col <= s_end:
+            _path(c, nm, npairs, c.x0, c.v0, tt, s_col, c.x1, c.v1, w, c.imp[0])
+            s_end = s_col
+        add_into(w.scr.pend, c.imp[0])
+        for m in range(nm):
+            for q in range(3):
+                c.x0[m, q] = c.x1[m, q]
+                c.v0[m, q] = c.v1[m, q]
+        h -= s_end
+        tt += s_end
+        if j_col != NONE and s_col <= s_end:
+            reselected[:] = False
+            if _impact(c, nm, npairs, m_col, j_col, tt, w) == CUT:
+                stats[STAT_CLUSTER_CUTS] += 1
+                ended = True
+                break
+        elif lmin < 0.0 and mloss >= 0 and h > 0.0:
+            stats[STAT_LOSSES] += 1
+            reselected[:] = False
+            reselected[mloss] = True
+            _reselect(c, mloss, c.x0[mloss], c.v0[mloss], tt, w)
+        if h <= 0.0:
+            ended = True
+            break
+    if not ended:
+        stats[STAT_CLUSTER_CAP] += 1
+    # an impact or a new choice of supports at the end moved a member: its
+    # pairs apart again, and no approach among them
+    _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)
+    _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
+    cluster_impulses(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
+    _write_back(c, nm, x_start, w)
+    for m in range(nm):
+        settle_end(c.m[m], t, c.v0[m], w)
+
+
+@jit
+def _write_back(c, nm, x_start, w):
+    """Every member at its state, on its supports, wrapped into the box; the
+    cluster's impulses into the ledger."""
+    g = w.grains
+    for m in range(nm):
+        i = c.m[m]
+        for q in range(3):
+            g.pos[i, q] = c.x0[m, q]
+            g.vel[i, q] = c.v0[m, q]
+        for s in range(2):
+            g.sup[i, s] = c.sups[m, s] if s < c.k[m] else NONE
+        g.state[i] = 1 + c.k[m]
+        wrap_and_count(i, x_start[m], g, w.prm, w.ledger.crossing)
+    add_into(w.ledger.impulse, w.scr.pend)
+    clear(w.scr.pend)

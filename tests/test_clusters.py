@@ -1,0 +1,131 @@
+"""Clusters of touching moving grains stepped together
+(``collisions.moving: cluster``; docs/engine.md, "Clusters of touching moving
+grains").
+
+Touching moving grains are advanced as one system, their normal contact
+forces from a small complementarity problem at every RK4 stage. These tests
+check it against solutions that do not come from the engine: a line of
+grains in free flight (Newton's cradle), a faster grain catching up with a
+line of slower ones on a tilted floor (the group's balance speed, the root
+of one equation), and the momentum ledger on the paper bed, where every
+contact force between two moving grains is booked on both with opposite
+signs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from .enginekit import particles, sim_from_yaml
+from .test_momentum import paper_bed
+from .test_moving_contacts import RHO_S, D, balance_speed, cradle_oracle
+
+FALLBACKS = ("jams", "event_cap_hits", "cluster_event_cap_hits", "cluster_pairs_dropped")
+
+
+def cradle_cluster(e, steps=200):
+    """Four grains in free flight on a line, gaps of 0.3 D, the first at
+    0.5 m/s (no fluid forces, gravity 1e-6 m/s2), with clusters."""
+    x = [0.05 + k * 1.3 * D for k in range(4)]
+    rows = [dict(x=x[0], y=0.025, z=0.02, diameter=D, vx=0.5)]
+    rows += [dict(x=xk, y=0.025, z=0.02, diameter=D) for xk in x[1:]]
+    sim = sim_from_yaml("domain: {length: 0.3, width: 0.05}\n"
+                        "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
+                        "physics: {drag: false, buoyancy: false, added_mass: false}\n"
+                        f"collisions: {{restitution: {e}, moving: cluster}}\n"
+                        "fluid: {viscosity: 1.0e-9}\ngravity: {g: 1.0e-6}\n" + particles(*rows))
+    p0 = sim.momentum().copy()
+    sim.advance(steps)
+    return sim, x, p0
+
+
+@pytest.mark.parametrize("e", [1.0, 0.65])
+def test_newtons_cradle_with_clusters_conserves_momentum(e):
+    sim, x, p0 = cradle_cluster(e)
+    v_exact, _n = cradle_oracle(x, [0.5, 0, 0, 0], D, lambda u: e)
+    m = RHO_S * math.pi / 6.0 * D**3
+    assert sim.momentum()[0] == pytest.approx(p0[0], rel=1e-12)
+    budget = sim.momentum_budget()
+    assert abs(budget["sources"]["impacts_between_moving"][0]) < 1e-14 * p0[0]
+    assert np.linalg.norm(budget["sources"]["partner_normal_removed"]) < 1e-14 * p0[0]
+    # (no drag here to measure the remainder against: against the momentum)
+    assert np.linalg.norm(budget["unaccounted"]) < 1e-12 * np.linalg.norm(p0)
+    energy = 0.5 * m * np.sum(sim.vel[:, 0] ** 2)
+    if e == 1.0:
+        # elastic collisions in flight are binary impacts as without
+        # clusters: the exact sequence, energy kept
+        assert np.allclose(sim.vel[:, 0], v_exact, rtol=0, atol=1e-12)
+        assert energy == pytest.approx(0.5 * m * 0.5**2, rel=1e-12)
+    else:
+        # grains that stay touching after an impact press, they no longer
+        # collide: the energy lies between the exact sequence's and that of
+        # the line moving as one body
+        exact = 0.5 * m * np.sum(v_exact**2)
+        one_body = 0.5 * 4 * m * (0.5 / 4) ** 2
+        assert one_body * (1 - 1e-9) <= energy <= exact * (1 + 1e-9)
+    for name in FALLBACKS:
+        assert sim.stats_dict()[name] == 0, name
+
+
+def rolling_group_cluster(n_small, steps, dt=1.0e-3, d_big=0.008, d_small=0.005):
+    """The catch-up of tests/test_moving_contacts.py with clusters: a grain
+    of ``d_big`` rolling down a floor tilted 5 degrees in still water
+    (constant drag coefficient, no wake) behind ``n_small`` touching grains
+    of ``d_small``."""
+    rows = [dict(x=0.02, y=0.025, z=d_big / 2, diameter=d_big)]
+    x = 0.02 + d_big / 2 + 0.01 + d_small / 2
+    for _k in range(n_small):
+        rows.append(dict(x=x, y=0.025, z=d_small / 2, diameter=d_small))
+        x += d_small * (1.0 + 1e-6)
+    sim = sim_from_yaml("domain: {length: 2.0, width: 0.05}\n"
+                        f"time: {{dt: {dt}, duration: 10.0, output_interval: 0.001}}\n"
+                        "physics: {wake: false}\n"
+                        "drag: {curve: constant, cd: 0.45}\n"
+                        "gravity: {tilt_deg: 5.0}\n"
+                        "collisions: {moving: cluster}\n"
+                        "forcing: {kind: constant, mean: 0.0}\n" + particles(*rows))
+    sim.advance(steps)
+    return sim
+
+
+@pytest.mark.parametrize("n_small", [1, 3])
+def test_a_group_of_touching_grains_moves_as_one_body(n_small):
+    sim = rolling_group_cluster(n_small, 6000)
+    group = balance_speed([0.008] + [0.005] * n_small)
+    assert np.allclose(sim.vel[:, 0], group, rtol=1e-3, atol=0)
+    stats = sim.stats_dict()
+    # once touching they step together: every grain in one cluster
+    assert stats["cluster_steps"] > 1000
+    assert stats["cluster_member_steps"] > (n_small + 1) * 1000
+    for name in FALLBACKS:
+        assert stats[name] == 0, name
+    budget = sim.momentum_budget()
+    drag = np.linalg.norm(budget["sources"]["drag"])
+    # the grains push each other forward (the big one is pushed back), with
+    # equal and opposite forces
+    assert abs(budget["sources"]["contacts_between_moving"][0]) < 1e-12 * drag
+    assert budget["unaccounted_relative"] < 1e-9
+    # the line stays in touch within the cluster gap, g dt^2 / 2
+    for k in range(n_small):
+        gap = (np.linalg.norm(sim.pos[k + 1] - sim.pos[k]) - 0.5 * (sim.radius[k] * 2
+               + sim.radius[k + 1] * 2))
+        assert -1e-8 < gap < 0.5 * 9.81 * 1e-6 + 1e-8
+
+
+def test_the_ledger_closes_with_clusters_on_the_paper_bed():
+    clean = paper_bed(sets=("collisions.moving=cluster",))
+    sunk = paper_bed(sets=("collisions.moving=cluster",), planted_sink=1e-3)
+    clean.advance(100)  # 0.2 s at 2 ms
+    sunk.advance(100)
+    ok, bad = clean.momentum_budget(), sunk.momentum_budget()
+    stats = clean.stats_dict()
+    assert stats["cluster_steps"] > 100
+    between = ok["sources"]["contacts_between_moving"]
+    drag = np.linalg.norm(ok["sources"]["drag"])
+    assert np.linalg.norm(between) < 1e-9 * drag  # equal and opposite
+    assert ok["unaccounted_relative"] < 1e-9
+    # the planted sink (at binary impacts with grains outside a cluster) shows
+    assert bad["unaccounted_relative"] > 1e3 * ok["unaccounted_relative"]
