@@ -19,32 +19,23 @@ import math
 import numpy as np
 import pytest
 
-from .enginekit import particles, sim_from_yaml
 from .test_momentum import paper_bed
-from .test_moving_contacts import RHO_S, D, balance_speed, cradle_oracle
+from .test_moving_contacts import (
+    RHO_S,
+    D,
+    balance_speed,
+    cradle,
+    cradle_oracle,
+    rolling_group,
+)
 
 FALLBACKS = ("jams", "event_cap_hits", "cluster_event_cap_hits", "cluster_pairs_dropped")
 
 
-def cradle_cluster(e, steps=200):
-    """Four grains in free flight on a line, gaps of 0.3 D, the first at
-    0.5 m/s (no fluid forces, gravity 1e-6 m/s2), with clusters."""
-    x = [0.05 + k * 1.3 * D for k in range(4)]
-    rows = [dict(x=x[0], y=0.025, z=0.02, diameter=D, vx=0.5)]
-    rows += [dict(x=xk, y=0.025, z=0.02, diameter=D) for xk in x[1:]]
-    sim = sim_from_yaml("domain: {length: 0.3, width: 0.05}\n"
-                        "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
-                        "physics: {drag: false, buoyancy: false, added_mass: false}\n"
-                        f"collisions: {{restitution: {e}, moving: cluster}}\n"
-                        "fluid: {viscosity: 1.0e-9}\ngravity: {g: 1.0e-6}\n" + particles(*rows))
-    p0 = sim.momentum().copy()
-    sim.advance(steps)
-    return sim, x, p0
-
-
 @pytest.mark.parametrize("e", [1.0, 0.65])
 def test_newtons_cradle_with_clusters_conserves_momentum(e):
-    sim, x, p0 = cradle_cluster(e)
+    # gaps of 0.3 D, the first at 0.5 m/s, every collision with its restitution
+    sim, x, p0 = cradle(e, 1e-9, moving="cluster")
     v_exact, _n = cradle_oracle(x, [0.5, 0, 0, 0], D, lambda u: e)
     m = RHO_S * math.pi / 6.0 * D**3
     assert sim.momentum()[0] == pytest.approx(p0[0], rel=1e-12)
@@ -70,30 +61,9 @@ def test_newtons_cradle_with_clusters_conserves_momentum(e):
         assert sim.stats_dict()[name] == 0, name
 
 
-def rolling_group_cluster(n_small, steps, dt=1.0e-3, d_big=0.008, d_small=0.005):
-    """The catch-up of tests/test_moving_contacts.py with clusters: a grain
-    of ``d_big`` rolling down a floor tilted 5 degrees in still water
-    (constant drag coefficient, no wake) behind ``n_small`` touching grains
-    of ``d_small``."""
-    rows = [dict(x=0.02, y=0.025, z=d_big / 2, diameter=d_big)]
-    x = 0.02 + d_big / 2 + 0.01 + d_small / 2
-    for _k in range(n_small):
-        rows.append(dict(x=x, y=0.025, z=d_small / 2, diameter=d_small))
-        x += d_small * (1.0 + 1e-6)
-    sim = sim_from_yaml("domain: {length: 2.0, width: 0.05}\n"
-                        f"time: {{dt: {dt}, duration: 10.0, output_interval: 0.001}}\n"
-                        "physics: {wake: false}\n"
-                        "drag: {curve: constant, cd: 0.45}\n"
-                        "gravity: {tilt_deg: 5.0}\n"
-                        "collisions: {moving: cluster}\n"
-                        "forcing: {kind: constant, mean: 0.0}\n" + particles(*rows))
-    sim.advance(steps)
-    return sim
-
-
 @pytest.mark.parametrize("n_small", [1, 3])
 def test_a_group_of_touching_grains_moves_as_one_body(n_small):
-    sim = rolling_group_cluster(n_small, 6000)
+    sim = rolling_group(n_small, 6000, moving="cluster")
     group = balance_speed([0.008] + [0.005] * n_small)
     assert np.allclose(sim.vel[:, 0], group, rtol=1e-3, atol=0)
     stats = sim.stats_dict()

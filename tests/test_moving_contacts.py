@@ -59,16 +59,18 @@ def stokes_gate(e, mu, st_crit=105.0):
     return lambda u: e if 0.5 * m * u / (6.0 * math.pi * mu * r_star**2) > st_crit else 0.0
 
 
-def cradle(e, mu, gaps=0.3 * D, v0=0.5, steps=200):
+def cradle(e, mu, gaps=0.3 * D, v0=0.5, steps=200, moving="binary"):
     """Four grains in free flight on a line, the first moving at ``v0`` toward
-    the others at rest (no fluid forces, gravity 1e-6 m/s2)."""
+    the others at rest (no fluid forces, gravity 1e-6 m/s2), collisions
+    among moving grains by ``moving``."""
     x = [0.05 + k * (D + gaps) for k in range(4)]
     rows = [dict(x=x[0], y=0.025, z=0.02, diameter=D, vx=v0)]
     rows += [dict(x=xk, y=0.025, z=0.02, diameter=D) for xk in x[1:]]
     sim = sim_from_yaml("domain: {length: 0.3, width: 0.05}\n"
                         "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
                         "physics: {drag: false, buoyancy: false, added_mass: false}\n"
-                        f"collisions: {{restitution: {e}}}\nfluid: {{viscosity: {mu}}}\n"
+                        f"collisions: {{restitution: {e}, moving: {moving}}}\n"
+                        f"fluid: {{viscosity: {mu}}}\n"
                         "gravity: {g: 1.0e-6}\n" + particles(*rows))
     p0 = sim.momentum().copy()
     sim.advance(steps)
@@ -122,10 +124,12 @@ def test_newtons_cradle_follows_the_stokes_number_law():
     assert v_exact[0] == pytest.approx(v_exact[2], rel=1e-9)
 
 
-def rolling_group(n_small, steps, d_big=0.008, d_small=0.005, tilt=5.0, cd=0.45):
+def rolling_group(n_small, steps, d_big=0.008, d_small=0.005, tilt=5.0, cd=0.45,
+                  moving="binary"):
     """A grain of ``d_big`` rolling down a floor tilted ``tilt`` degrees, in
     still water with a constant drag coefficient and no wake, behind a line
-    of ``n_small`` touching grains of ``d_small``; all start at rest."""
+    of ``n_small`` touching grains of ``d_small``; all start at rest.
+    Collisions among moving grains by ``moving``."""
     rows = [dict(x=0.02, y=0.025, z=d_big / 2, diameter=d_big)]
     x = 0.02 + d_big / 2 + 0.01 + d_small / 2
     for _k in range(n_small):
@@ -136,6 +140,7 @@ def rolling_group(n_small, steps, d_big=0.008, d_small=0.005, tilt=5.0, cd=0.45)
                         "physics: {wake: false}\n"
                         f"drag: {{curve: constant, cd: {cd}}}\n"
                         f"gravity: {{tilt_deg: {tilt}}}\n"
+                        f"collisions: {{moving: {moving}}}\n"
                         "forcing: {kind: constant, mean: 0.0}\n" + particles(*rows))
     sim.advance(steps)
     return sim

@@ -65,7 +65,7 @@ from bedsim.core.step.diagnostics import (
 from bedsim.core.step.events import earliest_collision
 from bedsim.core.step.forces import grain_force, normal_mass, wake_list
 from bedsim.core.step.grain import settle_end, wrap_and_count
-from bedsim.core.step.impacts import _binary, log_impact, push_out, tangential_impact
+from bedsim.core.step.impacts import _binary, just_in_contact, log_impact, tangential_impact
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE
 from bedsim.core.step.momentum import (
     N_SOURCES,
@@ -712,17 +712,7 @@ def _impact(c, nm, npairs, m, j, tt, w):
     r = g.radius[i]
     x0 = c.x0[m]
     v0 = c.v0[m]
-    nrm = c.tmp[0:1]
-    if j == FLOOR:
-        nrm[0, 0], nrm[0, 1], nrm[0, 2] = 0.0, 0.0, 1.0
-        rj = np.inf
-    else:
-        support_normal(x0, r, j, g.pos, g.radius, prm.length, prm.width, nrm, 0)
-        rj = g.radius[j]
-    n_c = nrm[0].copy()
-    overlap = -surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
-    if overlap > 0.0:
-        push_out(x0, r, overlap, n_c, c.sups[m], c.k[m], g, prm)
+    n_c, rj = just_in_contact(i, j, x0, c.sups[m], c.k[m], c.tmp[0:1], w)
     outcome = CONTINUE
     if _static(g, j):
         m_s = prm.rho_s * g.vol[i]

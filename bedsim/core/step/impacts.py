@@ -81,6 +81,28 @@ def push_out(x, r, overlap, n_c, sups, k, g, prm):
 
 
 @jit
+def just_in_contact(i, j, x0, sups, k, nrm, w):
+    """Grain ``i`` at ``x0`` on its ``k`` supports ``sups`` has met grain ``j``
+    (or the floor): the normal at the contact, from ``j`` toward ``i``
+    (through ``nrm`` (K, 3), row 0), and ``i`` moved out of any overlap
+    (:func:`push_out`). Returns ``(normal (3,), radius of j [m], inf for the
+    floor)``."""
+    g, prm = w.grains, w.prm
+    r = g.radius[i]
+    if j == FLOOR:
+        nrm[0, 0], nrm[0, 1], nrm[0, 2] = 0.0, 0.0, 1.0
+        rj = np.inf
+    else:
+        support_normal(x0, r, j, g.pos, g.radius, prm.length, prm.width, nrm, 0)
+        rj = g.radius[j]
+    n_c = nrm[0].copy()
+    overlap = -surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
+    if overlap > 0.0:
+        push_out(x0, r, overlap, n_c, sups, k, g, prm)
+    return n_c, rj
+
+
+@jit
 def add_partner(j, partners, n_partners):
     """Remember grain ``j`` among the step's partners; returns their number."""
     if n_partners < MAX_PARTNERS and not holds_value(partners, n_partners, j):
@@ -237,20 +259,8 @@ def impact(i, j, tt, x0, v0, sups, k, nwc, partners, n_partners, at_start, w):
     one of ``REBOUND``, ``RESELECT``, ``RESTS`` (``kt`` contacts in
     ``w.scr``), ``JAMMED``, ``REFUSED``, ``CUT``. ``at_start``: the contact
     was met at the very start of a leg (counted for moving ``j``)."""
-    g, prm, scr = w.grains, w.prm, w.scr
-    r = g.radius[i]
-    nrm = scr.nrm
-    # the normal at contact, from j toward i
-    if j == FLOOR:
-        nrm[0, 0], nrm[0, 1], nrm[0, 2] = 0.0, 0.0, 1.0
-        rj = np.inf
-    else:
-        support_normal(x0, r, j, g.pos, g.radius, prm.length, prm.width, nrm, 0)
-        rj = g.radius[j]
-    n_c = nrm[0].copy()
-    overlap = -surface_gap(x0, r, j, g.pos, g.radius, prm.length, prm.width)
-    if overlap > 0.0:
-        push_out(x0, r, overlap, n_c, sups, k, g, prm)
+    g, prm = w.grains, w.prm
+    n_c, rj = just_in_contact(i, j, x0, sups, k, w.scr.nrm, w)
     if j == FLOOR or g.state[j] >= RESTING or g.fixed[j]:
         return _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w)
     if not prm.binary:
