@@ -355,7 +355,7 @@ def test_bool_is_never_a_number(tmp_path):
 def test_choice_suggests_closest(tmp_path):
     err = load_error(tmp_path, merged({"collisions": {"moving": "binry"}}))
     assert "did you mean 'binary'?" in err.message
-    assert "'binary', 'refuse'" in err.message
+    assert "'binary', 'cluster', 'refuse'" in err.message
 
 
 def test_section_not_a_mapping(tmp_path):
