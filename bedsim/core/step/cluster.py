@@ -42,7 +42,6 @@ from bedsim.core.jit import jit
 from bedsim.core.lcp import solve_pgs
 from bedsim.core.motion import (
     constrained_accel,
-    project_onto_supports,
     remove_normal_velocity,
     support_normal,
     tangential_mass,
@@ -66,6 +65,7 @@ from bedsim.core.step.events import earliest_collision
 from bedsim.core.step.forces import grain_force, normal_mass, wake_list
 from bedsim.core.step.grain import settle_end, wrap_and_count
 from bedsim.core.step.impacts import _binary, just_in_contact, log_impact, tangential_impact
+from bedsim.core.step.integrate import onto_supports
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE
 from bedsim.core.step.momentum import (
     N_SOURCES,
@@ -441,18 +441,8 @@ def cluster_rk4(c, nm, npairs, x0, v0, t, h, x1, v1, w, imp):
 def _onto_own_supports(c, nm, x, v, w, imp):
     """Every member onto its supports (centre and velocity), the supports'
     impulse booked in ``imp``."""
-    g, prm = w.grains, w.prm
     for m in range(nm):
-        if c.k[m] == 0:
-            continue
-        i = c.m[m]
-        project_onto_supports(x[m], g.radius[i], c.sups[m], c.k[m], g.pos, g.radius, prm.length,
-                              prm.width, c.nrm[m])
-        d0, d1, d2 = remove_normal_velocity(v[m], c.nrm[m], c.k[m])
-        m_s = prm.rho_s * g.vol[i]
-        imp[SRC_PROJECTION, 0] -= m_s * d0
-        imp[SRC_PROJECTION, 1] -= m_s * d1
-        imp[SRC_PROJECTION, 2] -= m_s * d2
+        onto_supports(c.m[m], x[m], v[m], c.sups[m], c.k[m], w.grains, w.prm, c.nrm[m], imp)
 
 
 @jit
@@ -689,14 +679,7 @@ def _reselect(c, m, x, v, t, w):
     for s in range(2):
         c.sups[m, s] = scr.idx[best[s]] if s < n else NONE
     c.k[m] = n
-    if n > 0:
-        project_onto_supports(x, r, c.sups[m], n, g.pos, g.radius, prm.length, prm.width,
-                              c.nrm[m])
-        d0, d1, d2 = remove_normal_velocity(v, c.nrm[m], n)
-        m_s = prm.rho_s * g.vol[i]
-        scr.pend[SRC_PROJECTION, 0] -= m_s * d0
-        scr.pend[SRC_PROJECTION, 1] -= m_s * d1
-        scr.pend[SRC_PROJECTION, 2] -= m_s * d2
+    onto_supports(i, x, v, c.sups[m], n, g, prm, c.nrm[m], scr.pend)
     return amb
 
 
