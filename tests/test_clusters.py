@@ -19,6 +19,7 @@ import math
 import numpy as np
 import pytest
 
+from .enginekit import particles, sim_from_yaml
 from .test_momentum import paper_bed
 from .test_moving_contacts import (
     RHO_S,
@@ -99,3 +100,42 @@ def test_the_ledger_closes_with_clusters_on_the_paper_bed():
     assert ok["unaccounted_relative"] < 1e-9
     # the planted sink (at binary impacts with grains outside a cluster) shows
     assert bad["unaccounted_relative"] > 1e3 * ok["unaccounted_relative"]
+
+
+def heap(moving="cluster"):
+    """A heap of 13 grains of 5 mm dropped in still water onto a fixed square
+    layer of 5 mm grains (periodic, 6 x 5 of them): nine in the pockets of
+    the layer, 1 mm above them, and four in the pockets of those nine, 3 mm
+    above them, so the upper grains land on moving ones."""
+    d = 0.005
+    rows = [dict(x=(i + 0.5) * d, y=(j + 0.5) * d, z=d / 2, diameter=d, fixed="true")
+            for i in range(6) for j in range(5)]
+    z1 = d / 2 + d / math.sqrt(2.0) + 0.001
+    rows += [dict(x=(i + 1.0) * d, y=(j + 1.0) * d, z=z1, diameter=d, vx=1e-3)
+             for i in range(1, 4) for j in range(3)]
+    z2 = z1 + d / math.sqrt(2.0) + 0.003
+    rows += [dict(x=(i + 1.5) * d, y=(j + 1.5) * d, z=z2, diameter=d, vx=-1e-3)
+             for i in range(1, 3) for j in range(2)]
+    return sim_from_yaml("domain: {length: 0.03, width: 0.025}\n"
+                         "time: {dt: 1.0e-3, duration: 2.0, output_interval: 0.01}\n"
+                         f"collisions: {{moving: {moving}}}\n"
+                         "forcing: {kind: constant, mean: 0.0}\n" + particles(*rows))
+
+
+def test_a_heap_of_moving_grains_comes_to_rest_without_fallbacks():
+    sim = heap()
+    sim.advance(1000)  # 1 s
+    stats = sim.stats_dict()
+    free = ~sim.fixed
+    # every grain at rest, and the upper ones landed on moving ones
+    assert np.all(sim.state[free] >= 4), sim.state[free]
+    assert stats["cluster_member_steps"] > 0
+    for name in FALLBACKS + ("cluster_locked_overlaps", "degenerate_support_sets"):
+        assert stats[name] == 0, name
+    assert sim.fault() is None
+    # at rest where the heap's grains stand: on the layer or on each other,
+    # none below the first layer's pockets
+    assert np.all(sim.pos[free, 2] > 0.005 / 2 + 0.005 / math.sqrt(2.0) - 1e-6)
+    budget = sim.momentum_budget()
+    weight = np.linalg.norm(budget["sources"]["weight"])
+    assert np.linalg.norm(budget["unaccounted"]) < 1e-9 * weight

@@ -134,8 +134,9 @@ OPTIONS = ("forcing.profile=log", "physics.lift=true", "collisions.law=measured"
 
 @pytest.mark.slow
 @pytest.mark.parametrize("buried, options", [("sheltered", ()), ("exposed", ()),
-                                             ("sheltered", OPTIONS)],
-                         ids=["sheltered", "exposed", "sheltered-options"])
+                                             ("sheltered", OPTIONS),
+                                             ("sheltered", ("collisions.moving=cluster",))],
+                         ids=["sheltered", "exposed", "sheltered-options", "sheltered-clusters"])
 def test_direct_and_shortcut_engines_agree(buried, options):
     runs = []
     for direct in ("false", "true"):

@@ -50,8 +50,11 @@ from bedsim.core.neighbours import gather
 from bedsim.core.records import Cluster, Motion, Scratch
 from bedsim.core.state import FLOOR, NONE, RESTING
 from bedsim.core.step.diagnostics import (
+    STAT_AMBIGUOUS,
     STAT_CLUSTER_CAP,
     STAT_CLUSTER_CUTS,
+    STAT_CLUSTER_LEGS,
+    STAT_CLUSTER_LOCKED,
     STAT_CLUSTER_MEMBERS,
     STAT_CLUSTER_PAIRS_DROPPED,
     STAT_CLUSTER_STEPS,
@@ -65,7 +68,7 @@ from bedsim.core.step.events import earliest_collision
 from bedsim.core.step.forces import grain_force, normal_mass, wake_list
 from bedsim.core.step.grain import settle_end, wrap_and_count
 from bedsim.core.step.impacts import _binary, just_in_contact, log_impact, tangential_impact
-from bedsim.core.step.integrate import onto_supports
+from bedsim.core.step.integrate import hermite, hermite_velocity, onto_supports
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE
 from bedsim.core.step.momentum import (
     N_SOURCES,
@@ -83,15 +86,15 @@ from bedsim.core.step.momentum import (
 )
 from bedsim.core.step.supports import resting_contacts, select_supports
 
-MAX_MEMBERS = 24
+MAX_MEMBERS = 48
 """Grains in one cluster at most; touching grains beyond it stay apart
 (their contacts are binary impacts)."""
 
-MAX_MEMBER_PAIRS = 192
+MAX_MEMBER_PAIRS = 384
 """Pairs of members that can meet within a step, in one cluster at most
 (beyond it a pair is counted in ``cluster_pairs_dropped``)."""
 
-MAX_PAIRS = 480
+MAX_PAIRS = 960
 """Pairs in one cluster at most: those of members, then each member with the
 resting grains it touches besides its supports."""
 
@@ -103,6 +106,19 @@ cluster that reaches it ends its step where it is, with its velocities
 ROOT, SIZE, FIRST, NEXT, TAIL = 0, 1, 2, 3, 4
 
 CONTINUE, CUT = 0, 1
+
+LOSS, CONTACT = 0, 1
+
+LOCKED = 1e-6
+"""A pair whose own response ``W_cc`` is below this fraction of its free
+value ``1/M_a + 1/M_b`` is locked by its members' supports (the cosine
+between its normal and every free direction below 1e-3): it takes no force
+or impulse in the problems of the cluster (its supports carry them), and an
+overlap of it is released (:func:`_release_locked`)."""
+
+SEPARATE_ROUNDS = 8
+"""Rounds of the positional projection (:func:`_separate`) at most; two or
+three suffice unless the supports lock a pair."""
 
 SEPARATING = 1e-9
 """Normal relative speed [m/s] above which a touching pair separates (it
@@ -138,7 +154,8 @@ def make_cluster(n, on):
                    np.zeros(p), np.zeros((2, N_SOURCES, 3)), np.zeros((4, 3)),
                    np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(p, dtype=np.bool_),
                    np.zeros(p, dtype=np.int64), np.zeros(p), np.zeros(p),
-                   np.zeros(p, dtype=np.int64), np.zeros((m, 3)), np.zeros(2, dtype=np.int64))
+                   np.zeros(p, dtype=np.int64), np.zeros((m, 3)), np.zeros(m + p, dtype=np.int64),
+                   np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(2, dtype=np.int64))
 
 
 @jit
@@ -163,9 +180,11 @@ def _root(cl, i):
 def meet_reach(va, vb, prm):
     """The largest surface gap [m] at which two moving grains at speeds
     ``va``, ``vb`` [m/s] can meet within a step: the cluster gap plus their
-    displacements (with a bound on the path's bend)."""
+    displacements, with a bound on the paths' bend: ``2 g dt^2``, a relative
+    acceleration of up to four times gravity's. Grains that meet from
+    farther meet as grains outside each other's cluster (a binary impact)."""
     gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
-    return cluster_gap(prm) + (va + vb) * prm.dt + 20.0 * gmag * prm.dt * prm.dt
+    return cluster_gap(prm) + (va + vb) * prm.dt + 2.0 * gmag * prm.dt * prm.dt
 
 
 @jit
@@ -333,6 +352,13 @@ def _solve_pairs(c, npairs, use):
                 db = c.anb[p, 0] * c.pn[e, 0] + c.anb[p, 1] * c.pn[e, 1] + c.anb[p, 2] * c.pn[e, 2]
                 s += db if bp == be else -db
             c.wmat[u, v] = s
+        # a pair the supports lock: it barely moves under its own force
+        # (W_cc = (t . n)^2 / M for a direction t of motion), and removing
+        # its free term would take a force, and give a velocity, of order
+        # 1 / (t . n); its supports carry it instead
+        free = 1.0 / c.mn[ap] + (1.0 / c.mn[bp] if bp >= 0 else 0.0)
+        if c.wmat[u, u] < LOCKED * free:
+            c.wmat[u, u] = 0.0
     solve_pgs(c.wmat, c.qc, nu, c.lcc, 1e-10)
     for u in range(nu):
         c.lc[c.ix[u]] = c.lcc[u]
@@ -447,34 +473,76 @@ def _onto_own_supports(c, nm, x, v, w, imp):
 
 @jit
 def _separate(c, nm, npairs, x, v, w, imp):
-    """Positions: pairs that overlap are moved apart along their normal
-    (in inverse proportion to the masses) and the members put back on their
-    supports, a few rounds, until no pair overlaps by more than a tenth of
-    the tolerance. The velocities are not changed (but for the projection
-    onto the supports, booked)."""
-    g, prm = w.grains, w.prm
-    for _round in range(30):
+    """Positions: the members moved apart by the least displacement, in the
+    norm weighted by each member's mass and within its supports' tangent
+    space, that closes no pair below zero gap: the complementarity problem
+
+        g + W d >= 0,  d >= 0,  d . (g + W d) = 0
+
+    with the gaps ``g`` [m] of the pairs and the Delassus matrix ``W`` of
+    the forces (:func:`cluster_accel`), ``d`` [kg m] a displacement impulse
+    per pair; member ``p`` moves by ``A_p sum_c s_pc d_c n_c``. The problem
+    is linear in the displacements at ``x``; it is solved again from where
+    the members land once put back on their supports (the supports' sphere
+    curves away from the tangent plane), until no pair overlaps by more than
+    a tenth of the tolerance (a few rounds: the remaining overlap falls with
+    the square of the last displacement).
+
+    A pair that the supports lock (neither member can open it without
+    leaving a support) is pushed apart along its normal, and its members
+    leave their supports: they fall back onto them in the next leg
+    (``cluster_locked_overlaps``). The velocities are not changed (but for
+    the projection onto the supports, booked)."""
+    prm = w.prm
+    gap_max = cluster_gap(prm)
+    dx = c.tmp[2]
+    for _round in range(SEPARATE_ROUNDS):
+        _frames(c, nm, x, w)
         worst = 0.0
         for p in range(npairs):
             gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
-            if gap >= 0.0:
-                continue
             worst = max(worst, -gap)
-            a, b = c.pa[p], c.pb[p]
-            if b < 0:
-                for q in range(3):
-                    x[a, q] -= gap * c.pn[p, q]
-                continue
-            wa = 0.0 if c.k[a] == 2 else 1.0 / g.vol[c.m[a]]
-            wb = 0.0 if c.k[b] == 2 else 1.0 / g.vol[c.m[b]]
-            if wa + wb == 0.0:
-                wa = wb = 1.0
-            for q in range(3):
-                x[a, q] -= gap * wa / (wa + wb) * c.pn[p, q]
-                x[b, q] += gap * wb / (wa + wb) * c.pn[p, q]
-        _onto_own_supports(c, nm, x, v, w, imp)
+            c.use[p] = gap < gap_max
+            c.q[p] = gap
+            c.lc[p] = 0.0
+            if c.use[p]:
+                a, b = c.pa[p], c.pb[p]
+                _inverse_mass(c.pn[p], c.nrm[a], c.k[a], c.mn[a], c.mt[a], c.ana[p])
+                if b >= 0:
+                    _inverse_mass(c.pn[p], c.nrm[b], c.k[b], c.mn[b], c.mt[b], c.anb[p])
         if worst < 0.1 * prm.tol:
             return
+        _solve_pairs(c, npairs, c.use)
+        _pair_forces(c, nm, npairs, c.fi)
+        for m in range(nm):
+            _inverse_mass(c.fi[m], c.nrm[m], c.k[m], c.mn[m], c.mt[m], dx)
+            for q in range(3):
+                x[m, q] += dx[q]
+        _onto_own_supports(c, nm, x, v, w, imp)
+    _release_locked(c, nm, npairs, x, v, w)
+
+
+@jit
+def _release_locked(c, nm, npairs, x, v, w):
+    """The fallback of :func:`_separate`: every pair still overlapping by
+    more than a tenth of the tolerance pushed apart along its normal (in
+    inverse proportion to the masses), its members off their supports."""
+    g, prm = w.grains, w.prm
+    for p in range(npairs):
+        gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
+        if gap >= -0.1 * prm.tol:
+            continue
+        w.ledger.stats[STAT_CLUSTER_LOCKED] += 1
+        a, b = c.pa[p], c.pb[p]
+        wa = 1.0 / g.vol[c.m[a]]
+        wb = 0.0 if b < 0 else 1.0 / g.vol[c.m[b]]
+        for q in range(3):
+            x[a, q] -= gap * wa / (wa + wb) * c.pn[p, q]
+            if b >= 0:
+                x[b, q] += gap * wb / (wa + wb) * c.pn[p, q]
+        c.k[a] = 0
+        if b >= 0:
+            c.k[b] = 0
 
 
 @jit
@@ -588,34 +656,19 @@ def _activate(c, nm, x, v, w):
 
 @jit
 def _open_gap(c, npairs, x, v, w):
-    """The smallest gap [m] at (x, v) among the pairs that did not press when
-    the leg began (``inf`` if none)."""
+    """The smallest gap [m] at (x, v) among the pairs of members that did not
+    press when the leg began, plus half a tolerance (``inf`` if none):
+    negative once such a pair overlaps by half a tolerance, so that a pair
+    the positional projection left within a tenth of one (:func:`_separate`)
+    is not met again at once. A member meets a resting grain that it did not
+    press on as one grain does: an impact, found by its collision search
+    (:func:`_first_collision`)."""
     gmin = np.inf
-    for p in range(npairs):
+    for p in range(c.cnt[0]):
         if not c.act[p]:
             gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
             gmin = min(gmin, gap)
-    return gmin
-
-
-@jit
-def _locate_pair_contact(c, nm, npairs, t, h, w):
-    """The first time in ``(0, h]`` at which a pair that did not press when
-    the leg from (``c.x0``, ``c.v0``) at ``t`` began comes into contact
-    (its gap is negative at ``h``): bisection on the unsettled RK4 states,
-    to ``1e-9 dt``."""
-    lo = 0.0
-    hi = h
-    for _it in range(40):
-        if hi - lo < 1e-9 * w.prm.dt:
-            break
-        mid = 0.5 * (lo + hi)
-        cluster_rk4(c, nm, npairs, c.x0, c.v0, t, mid, c.xt, c.vt, w, c.imp[1])
-        if _open_gap(c, npairs, c.xt, c.vt, w) < 0.0:
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    return gmin + 0.5 * w.prm.tol
 
 
 @jit
@@ -632,20 +685,14 @@ def _settle(c, nm, npairs, x, v, t, w, imp, start):
         npairs = _activate(c, nm, x, v, w)
     if not cluster_accel(c, nm, npairs, x, v, t, w, c.acc):
         return -np.inf, int(c.tmp[0, 0])
-    lmin = np.inf
-    mmin = -1
-    for m in range(nm):
-        for s in range(c.k[m]):
-            if c.lam[m, s] < lmin:
-                lmin = c.lam[m, s]
-                mmin = m
-    return lmin, mmin
+    return _smallest_support_force(c, nm)
 
 
 @jit
 def _path(c, nm, npairs, x0, v0, t, s, x1, v1, w, imp):
     """The cluster's state a time ``s`` [s] into the leg from (x0, v0) at
-    ``t``, settled, into (x1, v1) with its impulses in ``imp``; returns
+    ``t``, settled, into (x1, v1) with its impulses in ``imp`` (the RK4 end
+    before settling in ``c.xr``, ``c.vr``, for dense output); returns
     :func:`_settle`'s result."""
     if s == 0.0:
         for m in range(nm):
@@ -655,6 +702,10 @@ def _path(c, nm, npairs, x0, v0, t, s, x1, v1, w, imp):
         clear(imp)
     elif not cluster_rk4(c, nm, npairs, x0, v0, t, s, x1, v1, w, imp):
         return -np.inf, int(c.tmp[0, 0])
+    for m in range(nm):
+        for q in range(3):
+            c.xr[m, q] = x1[m, q]
+            c.vr[m, q] = v1[m, q]
     return _settle(c, nm, npairs, x1, v1, t + s, w, imp, False)
 
 
@@ -663,7 +714,7 @@ def _reselect(c, m, x, v, t, w):
     """Member ``m``'s supports afresh among its resting and fixed contacts
     at (x, v), for the force on it with its pairs' forces (``c.fi``), and
     onto them (booked in ``w.scr.pend``). Returns whether the choice was
-    ambiguous."""
+    ambiguous (counted in ``ambiguous_contact_sets``)."""
     g, prm, scr = w.grains, w.prm, w.scr
     i = c.m[m]
     r = g.radius[i]
@@ -676,6 +727,8 @@ def _reselect(c, m, x, v, t, w):
         force[q] += c.fi[m, q]
     best = np.empty(2, dtype=np.int64)
     n, amb = select_supports(i, force, v, kt, g.vol, prm, scr, best)
+    if amb:
+        w.ledger.stats[STAT_AMBIGUOUS] += 1
     for s in range(2):
         c.sups[m, s] = scr.idx[best[s]] if s < n else NONE
     c.k[m] = n
@@ -684,12 +737,14 @@ def _reselect(c, m, x, v, t, w):
 
 
 @jit
-def _impact(c, nm, npairs, m, j, tt, w):
+def _impact(c, nm, npairs, m, j, tt, at_start, w):
     """Member ``m`` of the cluster at its state (``c.x0``, ``c.v0``) has met
     grain ``j`` outside the cluster, or the floor: set it just in contact and
     apply the impact (docs/engine.md, "Collisions"), then remove any
-    approach the change gives its pairs. Returns ``CONTINUE`` or ``CUT``
-    (the member would run on into a moving grain that stands where it is)."""
+    approach the change gives its pairs. Returns ``CONTINUE`` or ``CUT``:
+    the member would run on into a moving grain that stands where it is, or
+    it met one at the very start of a leg (``at_start``: it presses on it,
+    and would meet it again at once)."""
     g, prm, scr, stats = w.grains, w.prm, w.scr, w.ledger.stats
     i = c.m[m]
     r = g.radius[i]
@@ -716,7 +771,7 @@ def _impact(c, nm, npairs, m, j, tt, w):
             stats[STAT_DAMPED] += 1
             _reselect(c, m, x0, v0, tt, w)
     else:
-        if _binary(i, j, v0, n_c, rj, w):
+        if _binary(i, j, v0, n_c, rj, w) or at_start:
             outcome = CUT
     cluster_impulses(c, nm, npairs, c.x0, c.v0, w, scr.pend)
     return outcome
@@ -776,41 +831,121 @@ def _gather(root, t, w):
 
 
 @jit
-def _locate_loss(c, nm, npairs, t, h, w):
-    """The first time in ``(0, h]`` at which a support force turns negative
-    on the cluster's leg from (``c.x0``, ``c.v0``) at ``t``; the state just
-    past it in (``c.x1``, ``c.v1``) with its impulses in ``c.imp[0]``.
-    Bisection on settled path points. Returns ``(time, member)``."""
+def _event_value(kind, c, nm, npairs, t, s, xe, ve, he, w):
+    """The function whose sign change marks an event a time ``s`` [s] into
+    the leg from (``c.x0``, ``c.v0``) at ``t``, on the cubic Hermite dense
+    output toward the leg's unsettled RK4 end (``xe``, ``ve``) at ``he``
+    (no new integration: the event's state is then integrated exactly):
+    for ``LOSS`` the smallest support force [N] there (and its member), for
+    ``CONTACT`` :func:`_open_gap` [m] (and -1). The state is left in
+    (``c.xs``, ``c.vs``)."""
+    for m in range(nm):
+        hermite(c.x0[m], c.v0[m], xe[m], ve[m], he, s, c.xs[m])
+        hermite_velocity(c.x0[m], c.v0[m], xe[m], ve[m], he, s, c.vs[m])
+    if kind == CONTACT:
+        return _open_gap(c, npairs, c.xs, c.vs, w), -1
+    if not cluster_accel(c, nm, npairs, c.xs, c.vs, t + s, w, c.acc):
+        return -np.inf, int(c.tmp[0, 0])
+    return _smallest_support_force(c, nm)
+
+
+@jit
+def _smallest_support_force(c, nm):
+    """The smallest of the members' support forces ``c.lam`` [N] and its
+    member (``inf, -1`` without supports)."""
+    lmin = np.inf
+    mmin = -1
+    for m in range(nm):
+        for s in range(c.k[m]):
+            if c.lam[m, s] < lmin:
+                lmin = c.lam[m, s]
+                mmin = m
+    return lmin, mmin
+
+
+@jit
+def _locate(kind, c, nm, npairs, t, h, xe, ve, f_lo, f_hi, w):
+    """The first time in ``(0, h]`` at which :func:`_event_value` of ``kind``
+    turns negative on the leg toward the unsettled end (``xe``, ``ve``) at
+    ``h``, from its values ``f_lo >= 0`` at 0 and ``f_hi < 0`` at ``h``:
+    Illinois regula falsi to ``1e-9 dt``, a point within 1 % of the
+    bracket's width from an end moved to that distance (as for one grain,
+    :func:`bedsim.core.step.events.locate_loss`), bisection where a value
+    is not finite. Returns the time just past it and the member there."""
     lo = 0.0
     hi = h
     m_hi = -1
-    for _it in range(40):
-        if hi - lo < 1e-9 * w.prm.dt:
+    side = 0
+    for _it in range(60):
+        width = hi - lo
+        if width < 1e-9 * w.prm.dt:
             break
-        mid = 0.5 * (lo + hi)
-        lmin, mm = _path(c, nm, npairs, c.x0, c.v0, t, mid, c.xt, c.vt, w, c.imp[1])
-        if lmin < 0.0:
+        if math.isfinite(f_lo) and math.isfinite(f_hi) and f_lo > f_hi:
+            mid = hi - f_hi * width / (f_hi - f_lo)
+        else:
+            mid = lo + 0.5 * width
+        mid = min(max(mid, lo + 0.01 * width), hi - 0.01 * width)
+        f, mm = _event_value(kind, c, nm, npairs, t, mid, xe, ve, h, w)
+        if f < 0.0:
             hi = mid
+            f_hi = f
             m_hi = mm
+            if side == -1:
+                f_lo *= 0.5
+            side = -1
         else:
             lo = mid
+            f_lo = f
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
+    return hi, m_hi
+
+
+@jit
+def _locate_loss(c, nm, npairs, t, h, lmin0, lmin, w):
+    """The first time in ``(0, h]`` at which a support force turns negative
+    on the cluster's leg from (``c.x0``, ``c.v0``) at ``t`` (``lmin0 >= 0``
+    at the start, ``lmin < 0`` at ``h``, where the leg's unsettled end is in
+    ``c.xr``, ``c.vr``); the state just past it in (``c.x1``, ``c.v1``) with
+    its impulses in ``c.imp[0]``. Returns ``(time, member)``."""
+    hi, m_hi = _locate(LOSS, c, nm, npairs, t, h, c.xr, c.vr, lmin0, lmin, w)
     lmin, mm = _path(c, nm, npairs, c.x0, c.v0, t, hi, c.x1, c.v1, w, c.imp[0])
     return hi, (mm if lmin < 0.0 else m_hi)
 
 
 @jit
-def _first_collision(c, nm, s_end, w):
+def _skip_list(c, nm, npairs, m):
+    """The grains member ``m``'s collision search passes over, into
+    ``c.skip``: the other members (their contacts are the cluster's pairs)
+    and the resting grains it pressed on when the leg began (held by the
+    pairs' forces, not met afresh). Returns how many."""
+    n = 0
+    for e in range(nm):
+        c.skip[n] = c.m[e]
+        n += 1
+    for p in range(c.cnt[0], npairs):
+        if c.pa[p] == m and c.act[p]:
+            c.skip[n] = c.pj[p]
+            n += 1
+    return n
+
+
+@jit
+def _first_collision(c, nm, npairs, s_end, w):
     """The first new contact of any member with a grain outside the cluster
-    or the floor along its leg of ``s_end`` [s] from ``c.x0`` to ``c.x1``.
+    or the floor along its leg of ``s_end`` [s] from ``c.x0`` to ``c.x1``
+    (not the resting grains it presses on: :func:`_skip_list`).
     Returns ``(s, member, grain)``; ``s = inf`` if none."""
     s_col = np.inf
     m_col = -1
     j_col = NONE
     xs = c.tmp[3]
     for m in range(nm):
+        n_skip = _skip_list(c, nm, npairs, m)
         ctx = _member_ctx(c, m, w)
         s, j = earliest_collision(c.x0[m], c.v0[m], s_end, c.x1[m], c.v1[m], ctx, w.grid,
-                                  w.slack, xs, c.m, nm)
+                                  w.slack, xs, c.skip, n_skip)
         if j != NONE and s < s_col:
             s_col, m_col, j_col = s, m, j
     return s_col, m_col, j_col
@@ -836,6 +971,7 @@ def advance_cluster(root, t, w):
     reselected = np.zeros(nm, dtype=np.bool_)
     ended = False
     for _ev in range(CLUSTER_EVENTS * nm):
+        stats[STAT_CLUSTER_LEGS] += 1
         # supports that do not push where the leg starts are chosen afresh
         lmin0, m0 = _settle(c, nm, npairs, c.x0, c.v0, tt, w, w.scr.pend, True)
         npairs = c.cnt[1]
@@ -855,16 +991,24 @@ def advance_cluster(root, t, w):
             continue
         s_end = h
         if lmin < 0.0 and lmin0 >= 0.0:
-            s_end, mloss = _locate_loss(c, nm, npairs, tt, h, w)
+            s_end, mloss = _locate_loss(c, nm, npairs, tt, h, lmin0, lmin, w)
         # a pair that did not press meets inside the leg: the leg ends there
         # (the next one starts with their approach removed, pressing)
-        cluster_rk4(c, nm, npairs, c.x0, c.v0, tt, s_end, c.xt, c.vt, w, c.imp[1])
-        if _open_gap(c, npairs, c.xt, c.vt, w) < 0.0:
-            s_pair = _locate_pair_contact(c, nm, npairs, tt, s_end, w)
+        if s_end < h:
+            cluster_rk4(c, nm, npairs, c.x0, c.v0, tt, s_end, c.xt, c.vt, w, c.imp[1])
+        else:  # the full leg's own RK4 end
+            for m in range(nm):
+                for q in range(3):
+                    c.xt[m, q] = c.xr[m, q]
+                    c.vt[m, q] = c.vr[m, q]
+        g_end = _open_gap(c, npairs, c.xt, c.vt, w)
+        if g_end < 0.0:
+            s_pair, _m = _locate(CONTACT, c, nm, npairs, tt, s_end, c.xt, c.vt,
+                                 _open_gap(c, npairs, c.x0, c.v0, w), g_end, w)
             _path(c, nm, npairs, c.x0, c.v0, tt, s_pair, c.x1, c.v1, w, c.imp[0])
             s_end = s_pair
             lmin = 0.0  # (no support lost)
-        s_col, m_col, j_col = _first_collision(c, nm, s_end, w)
+        s_col, m_col, j_col = _first_collision(c, nm, npairs, s_end, w)
         if j_col != NONE and s_col <= s_end:
             _path(c, nm, npairs, c.x0, c.v0, tt, s_col, c.x1, c.v1, w, c.imp[0])
             s_end = s_col
@@ -877,7 +1021,7 @@ def advance_cluster(root, t, w):
         tt += s_end
         if j_col != NONE and s_col <= s_end:
             reselected[:] = False
-            if _impact(c, nm, npairs, m_col, j_col, tt, w) == CUT:
+            if _impact(c, nm, npairs, m_col, j_col, tt, s_col == 0.0, w) == CUT:
                 stats[STAT_CLUSTER_CUTS] += 1
                 ended = True
                 break

@@ -112,3 +112,15 @@ def hermite(x0, v0, x1, v1, h, s, out):
     h11 = u * u * (u - 1.0)
     for q in range(3):
         out[q] = h00 * x0[q] + h10 * h * v0[q] + h01 * x1[q] + h11 * h * v1[q]
+
+
+@jit
+def hermite_velocity(x0, v0, x1, v1, h, s, out):
+    """The velocity [m/s] of :func:`hermite`'s dense output a time ``s`` into
+    the leg (its derivative in time)."""
+    u = s / h
+    d00 = 6.0 * u * (u - 1.0)
+    d10 = (3.0 * u - 1.0) * (u - 1.0)
+    d11 = u * (3.0 * u - 2.0)
+    for q in range(3):
+        out[q] = d00 * (x0[q] - x1[q]) / h + d10 * v0[q] + d11 * v1[q]

@@ -83,6 +83,27 @@ def step_grain(i, t, w):
 
 
 @jit
+def rest_pass(t, w):
+    """With clusters: every resting grain looked at where the step begins,
+    before any grain moves, so that a grain that starts to move joins the
+    cluster of the moving grains it touches instead of meeting them from
+    outside (docs/engine.md, "Clusters of touching moving grains"). Those
+    that stay at rest are done for the step."""
+    g, stats = w.grains, w.ledger.stats
+    for i in range(g.state.shape[0]):
+        if g.fixed[i] or g.state[i] < RESTING:
+            continue
+        c0 = cycles()
+        starts = rest_step(i, t, g, w.verdicts, w.grid, w.flow, w.prm, w.slack, w.scr, stats,
+                           w.step)
+        stats[PHASE_REST] += cycles() - c0
+        if w.scr.fault[0] != 0:
+            return
+        if not starts:
+            w.done[i] = True
+
+
+@jit
 def sweep_from(i, t, w, stack):
     """Grain ``i`` through the step that begins at ``t`` [s], and, first, every
     moving grain it hits that would otherwise stand where it is for the rest
@@ -125,9 +146,14 @@ def run_steps(nsteps, step0, g, ver, grid, flow, prm, led):
             return s, GRID_OVERFLOW, scr.fault
         done[:] = False
         slack = step_slack(g, prm)
-        if prm.cluster:
-            find_clusters(g, grid, prm, slack, scr.cand, cl)
         w = World(g, ver, grid, flow, prm, scr, led, slack, step0 + s, done, resume, cl, clu)
+        if prm.cluster:
+            rest_pass(t, w)
+            if scr.fault[0] != 0:
+                return s, BUFFER_OVERFLOW, scr.fault
+            slack = step_slack(g, prm)  # the grains that started move too
+            find_clusters(g, grid, prm, slack, scr.cand, cl)
+            w = World(g, ver, grid, flow, prm, scr, led, slack, step0 + s, done, resume, cl, clu)
         led.stats[PHASE_GRID] += cycles() - c0
         for i in range(n):
             if g.fixed[i] or done[i]:
