@@ -69,7 +69,7 @@ from bedsim.core.step.forces import grain_force, normal_mass, wake_list
 from bedsim.core.step.grain import settle_end, wrap_and_count
 from bedsim.core.step.impacts import _binary, just_in_contact, log_impact, tangential_impact
 from bedsim.core.step.integrate import hermite, hermite_velocity, onto_supports
-from bedsim.core.step.invalidate import TOUCH_TOL_SCALE
+from bedsim.core.step.invalidate import TOUCH_TOL_SCALE, invalidate_around
 from bedsim.core.step.momentum import (
     N_SOURCES,
     SRC_ADDED_MASS,
@@ -792,6 +792,11 @@ def _gather(root, t, w):
         for q in range(3):
             c.x0[nm, q] = g.pos[i, q]
             c.v0[nm, q] = g.vel[i, q]
+        if _speed(c.v0, nm) < prm.rest_speed:
+            # a slow grain is a contact of its resting neighbours where it
+            # starts (as for one grain's step)
+            invalidate_around(c.x0[nm], g.radius[i], g, w.grid, prm, w.slack, w.verdicts.valid,
+                              w.scr.cand)
         k = 0
         for s in range(g.state[i] - 1):
             sp = g.sup[i, s]
