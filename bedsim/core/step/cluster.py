@@ -280,6 +280,17 @@ def _inverse_mass(vec, nrm, k, mn, mt, out):
 
 
 @jit
+def _pair_response(c, p):
+    """``c.ana[p]``, ``c.anb[p]``: the acceleration of each grain of pair
+    ``p`` under a unit force along its normal ``c.pn[p]`` (``A n`` of each
+    side, from the frames of :func:`_frames`; none for a resting grain)."""
+    a, b = c.pa[p], c.pb[p]
+    _inverse_mass(c.pn[p], c.nrm[a], c.k[a], c.mn[a], c.mt[a], c.ana[p])
+    if b >= 0:
+        _inverse_mass(c.pn[p], c.nrm[b], c.k[b], c.mn[b], c.mt[b], c.anb[p])
+
+
+@jit
 def _frames(c, nm, x, w):
     """Each member's support normals, ``1 / d`` and masses at states ``x``."""
     g, prm = w.grains, w.prm
@@ -410,10 +421,9 @@ def cluster_accel(c, nm, npairs, x, v, t, w, acc):
         _gap, vn, dist, v2 = _pair_normal(c, p, x, v, w)
         c.q[p] = (acc[a, 0] * c.pn[p, 0] + acc[a, 1] * c.pn[p, 1] + acc[a, 2] * c.pn[p, 2]
                   + (v2 - vn * vn) / dist)
-        _inverse_mass(c.pn[p], c.nrm[a], c.k[a], c.mn[a], c.mt[a], c.ana[p])
         if b >= 0:
             c.q[p] -= acc[b, 0] * c.pn[p, 0] + acc[b, 1] * c.pn[p, 1] + acc[b, 2] * c.pn[p, 2]
-            _inverse_mass(c.pn[p], c.nrm[b], c.k[b], c.mn[b], c.mt[b], c.anb[p])
+        _pair_response(c, p)
     _solve_pairs(c, npairs, c.use)
     _pair_forces(c, nm, npairs, c.fi)
     tot = c.tmp[1]
@@ -506,10 +516,7 @@ def _separate(c, nm, npairs, x, v, w, imp):
             c.q[p] = gap
             c.lc[p] = 0.0
             if c.use[p]:
-                a, b = c.pa[p], c.pb[p]
-                _inverse_mass(c.pn[p], c.nrm[a], c.k[a], c.mn[a], c.mt[a], c.ana[p])
-                if b >= 0:
-                    _inverse_mass(c.pn[p], c.nrm[b], c.k[b], c.mn[b], c.mt[b], c.anb[p])
+                _pair_response(c, p)
         if worst < 0.1 * prm.tol:
             return
         _solve_pairs(c, npairs, c.use)
@@ -590,10 +597,7 @@ def cluster_impulses(c, nm, npairs, x, v, w, imp):
             c.q[p] = (1.0 + _restitution(c, p, vn, w)) * vn
         if use[p]:
             need = need or vn < 0.0
-            a, b = c.pa[p], c.pb[p]
-            _inverse_mass(c.pn[p], c.nrm[a], c.k[a], c.mn[a], c.mt[a], c.ana[p])
-            if b >= 0:
-                _inverse_mass(c.pn[p], c.nrm[b], c.k[b], c.mn[b], c.mt[b], c.anb[p])
+            _pair_response(c, p)
         else:
             c.q[p] = 0.0
     if not need:
@@ -999,16 +1003,13 @@ def advance_cluster(root, t, w):
             s_end, mloss = _locate_loss(c, nm, npairs, tt, h, lmin0, lmin, w)
         # a pair that did not press meets inside the leg: the leg ends there
         # (the next one starts with their approach removed, pressing)
+        xe, ve = c.xr, c.vr  # the full leg's own RK4 end
         if s_end < h:
             cluster_rk4(c, nm, npairs, c.x0, c.v0, tt, s_end, c.xt, c.vt, w, c.imp[1])
-        else:  # the full leg's own RK4 end
-            for m in range(nm):
-                for q in range(3):
-                    c.xt[m, q] = c.xr[m, q]
-                    c.vt[m, q] = c.vr[m, q]
-        g_end = _open_gap(c, npairs, c.xt, c.vt, w)
+            xe, ve = c.xt, c.vt
+        g_end = _open_gap(c, npairs, xe, ve, w)
         if g_end < 0.0:
-            s_pair, _m = _locate(CONTACT, c, nm, npairs, tt, s_end, c.xt, c.vt,
+            s_pair, _m = _locate(CONTACT, c, nm, npairs, tt, s_end, xe, ve,
                                  _open_gap(c, npairs, c.x0, c.v0, w), g_end, w)
             _path(c, nm, npairs, c.x0, c.v0, tt, s_pair, c.x1, c.v1, w, c.imp[0])
             s_end = s_pair
