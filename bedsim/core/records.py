@@ -143,7 +143,7 @@ Cluster = namedtuple("Cluster", [
     "pn",    # (P, 3) float64 each pair's normal, from pb toward pa
     "ana", "anb",  # (P, 3) float64 the inverse mass of pa and of pb applied to pn
     "lc",    # (P,) float64 [N] or [N s] the pairs' normal forces or impulses
-    "wmat",  # (P, P) float64 the Delassus matrix of the pairs in use
+    "dg",    # (P,) float64 the Delassus matrix's diagonal on the pairs in use (0: held)
     "q",     # (P,) float64 each pair's free term
     "imp",   # (2, N_SOURCES, 3) float64 [N s] impulses of the accepted and trial legs
     "tmp",   # (4, 3) float64 work vectors
@@ -156,6 +156,7 @@ Cluster = namedtuple("Cluster", [
     "skip",  # (M + P,) int64 the grains a member's collision search passes over
     "xr", "vr",  # (M, 3) float64 the last full leg's RK4 end, before settling [m, m/s]
     "cnt",   # (2,) int64 pairs of members, all pairs
+    "fp",    # (M, 3) float64 [N] or [N s] the pairs' net force on each member while solving
 ])
 """The work arrays of the step of one cluster of touching moving grains."""
 

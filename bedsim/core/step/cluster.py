@@ -150,12 +150,13 @@ def make_cluster(n, on):
                    np.zeros((4, m, 3)), np.zeros((m, 3)), np.zeros((m, 3)),
                    np.zeros((m, 3)), np.zeros((m, 2, 3)), np.zeros((m, 2)),
                    np.zeros((m, 2)), np.zeros(m), np.zeros(m), np.zeros((p, 3)),
-                   np.zeros((p, 3)), np.zeros((p, 3)), np.zeros(p), np.zeros((p, p)),
+                   np.zeros((p, 3)), np.zeros((p, 3)), np.zeros(p), np.zeros(p),
                    np.zeros(p), np.zeros((2, N_SOURCES, 3)), np.zeros((4, 3)),
                    np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(p, dtype=np.bool_),
                    np.zeros(p, dtype=np.int64), np.zeros(p), np.zeros(p),
                    np.zeros(p, dtype=np.int64), np.zeros((m, 3)), np.zeros(m + p, dtype=np.int64),
-                   np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(2, dtype=np.int64))
+                   np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(2, dtype=np.int64),
+                   np.zeros((m, 3)))
 
 
 @jit
@@ -334,10 +335,10 @@ def _pair_normal(c, p, x, v, w):
 @jit
 def _solve_pairs(c, npairs, use):
     """Solve the complementarity problem of the pairs in ``use`` (free term
-    ``c.q``, warm start and result ``c.lc``; 0 for the others). Its matrix,
-    built on the pairs in use only, holds each pair's normal response to
-    the others' unit forces, from ``c.ana``/``c.anb`` (``A n`` of each
-    side)."""
+    ``c.q``, warm start and result ``c.lc``; 0 for the others), without its
+    matrix (:func:`bedsim.core.lcp.solve_pgs`): each pair's normal response
+    to the others' forces comes from ``c.ana``/``c.anb`` (``A n`` of each
+    side) and the net pair force on each member."""
     nu = 0
     for p in range(npairs):
         if use[p]:
@@ -351,28 +352,25 @@ def _solve_pairs(c, npairs, use):
         p = c.ix[u]
         c.qc[u] = c.q[p]
         c.lcc[u] = c.lc[p]
-        ap, bp = c.pa[p], c.pb[p]
-        for v in range(nu):
-            e = c.ix[v]
-            ae, be = c.pa[e], c.pb[e]
-            s = 0.0
-            if ap == ae or ap == be:
-                da = c.ana[p, 0] * c.pn[e, 0] + c.ana[p, 1] * c.pn[e, 1] + c.ana[p, 2] * c.pn[e, 2]
-                s += da if ap == ae else -da
-            if bp >= 0 and (bp == ae or bp == be):
-                db = c.anb[p, 0] * c.pn[e, 0] + c.anb[p, 1] * c.pn[e, 1] + c.anb[p, 2] * c.pn[e, 2]
-                s += db if bp == be else -db
-            c.wmat[u, v] = s
+        a, b = c.pa[p], c.pb[p]
+        d = _dot3(c.ana[p], c.pn[p])
+        free = 1.0 / c.mn[a]
+        if b >= 0:
+            d += _dot3(c.anb[p], c.pn[p])
+            free += 1.0 / c.mn[b]
         # a pair the supports lock: it barely moves under its own force
         # (W_cc = (t . n)^2 / M for a direction t of motion), and removing
         # its free term would take a force, and give a velocity, of order
         # 1 / (t . n); its supports carry it instead
-        free = 1.0 / c.mn[ap] + (1.0 / c.mn[bp] if bp >= 0 else 0.0)
-        if c.wmat[u, u] < LOCKED * free:
-            c.wmat[u, u] = 0.0
-    solve_pgs(c.wmat, c.qc, nu, c.lcc, 1e-10)
+        c.dg[u] = d if d >= LOCKED * free else 0.0
+    solve_pgs(c.pa, c.pb, c.ana, c.anb, c.pn, c.dg, c.qc, c.ix, nu, c.lcc, c.fp, 1e-10)
     for u in range(nu):
         c.lc[c.ix[u]] = c.lcc[u]
+
+
+@jit
+def _dot3(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @jit
