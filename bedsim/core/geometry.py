@@ -22,6 +22,12 @@ from bedsim.core.state import FLOOR
 
 
 @jit
+def dot3(a, b):
+    """``a . b`` of two (3,) vectors."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@jit
 def min_image(d, period):
     """Minimum-image component of a separation ``d`` [m] in a period [m]."""
     return d - period * np.floor(d / period + 0.5)

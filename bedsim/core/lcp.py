@@ -15,15 +15,11 @@ give is the same.
 
 from __future__ import annotations
 
+from bedsim.core.geometry import dot3
 from bedsim.core.jit import jit
 
 PGS_SWEEPS = 100
 """Sweeps at most; a problem of a few contacts converges in a handful."""
-
-
-@jit
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @jit
@@ -65,9 +61,9 @@ def solve_pgs(pa, pb, ana, anb, pn, diag, q, rows, m, lam, force, rtol):
             p = rows[u]
             new = 0.0
             if diag[u] > 0.0:
-                r = q[u] + _dot(ana[p], force[pa[p]])
+                r = q[u] + dot3(ana[p], force[pa[p]])
                 if pb[p] >= 0:
-                    r -= _dot(anb[p], force[pb[p]])
+                    r -= dot3(anb[p], force[pb[p]])
                 new = max(0.0, lam[u] - r / diag[u])
             delta = new - lam[u]
             if delta != 0.0:

@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from bedsim.core.collisions import impact_on_rest, rebound_restitution, reduced, stokes_number
-from bedsim.core.geometry import min_image, surface_gap
+from bedsim.core.geometry import dot3, min_image, surface_gap
 from bedsim.core.jit import jit
 from bedsim.core.lcp import solve_pgs
 from bedsim.core.motion import (
@@ -353,10 +353,10 @@ def _solve_pairs(c, npairs, use):
         c.qc[u] = c.q[p]
         c.lcc[u] = c.lc[p]
         a, b = c.pa[p], c.pb[p]
-        d = _dot3(c.ana[p], c.pn[p])
+        d = dot3(c.ana[p], c.pn[p])
         free = 1.0 / c.mn[a]
         if b >= 0:
-            d += _dot3(c.anb[p], c.pn[p])
+            d += dot3(c.anb[p], c.pn[p])
             free += 1.0 / c.mn[b]
         # a pair the supports lock: it barely moves under its own force
         # (W_cc = (t . n)^2 / M for a direction t of motion), and removing
@@ -366,11 +366,6 @@ def _solve_pairs(c, npairs, use):
     solve_pgs(c.pa, c.pb, c.ana, c.anb, c.pn, c.dg, c.qc, c.ix, nu, c.lcc, c.fp, 1e-10)
     for u in range(nu):
         c.lc[c.ix[u]] = c.lcc[u]
-
-
-@jit
-def _dot3(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @jit
