@@ -747,3 +747,17 @@ def test_tool_options_errors_name_the_key(tmp_path, text, key, words):
         load_tool_file(tmp_path / "t.yaml", "analyze")
     msg = str(err.value)
     assert msg.startswith(str(tmp_path / "t.yaml")) and key in msg and words in msg
+
+
+def test_cluster_events_only_with_clusters(tmp_path):
+    path = write(tmp_path, UNIFORM)
+    case = load_case(path, ["collisions.moving=cluster"])
+    assert case.collisions.cluster_events == "located"
+    case = load_case(path, ["collisions.moving=cluster", "collisions.cluster_events=step_end"])
+    assert case.collisions.cluster_events == "step_end"
+    assert load_case(path).collisions.cluster_events is None  # binary: not used
+    with pytest.raises(InputError) as info:
+        load_case(path, ["collisions.cluster_events=step_end"])
+    assert info.value.key == "collisions.cluster_events"
+    assert "collisions.moving" in str(info.value)
+    assert len(str(info.value).splitlines()) <= 3

@@ -32,11 +32,21 @@ from .test_moving_contacts import (
 
 FALLBACKS = ("jams", "event_cap_hits", "cluster_event_cap_hits", "cluster_pairs_dropped")
 
+# ``collisions.cluster_events: step_end``: one leg over each cluster's step,
+# the contacts it made met where it ends (docs/engine.md, "Events met where
+# a cluster's step ends"). The flow mapping of the helpers' ``moving`` key
+# takes the second key too.
+STEP_END = "cluster, cluster_events: step_end"
+
 
 @pytest.mark.parametrize("e", [1.0, 0.65])
-def test_newtons_cradle_with_clusters_conserves_momentum(e):
+@pytest.mark.parametrize("moving, exact_to", [("cluster", 1e-12), (STEP_END, 1e-9)],
+                         ids=["located", "step_end"])
+def test_newtons_cradle_with_clusters_conserves_momentum(e, moving, exact_to):
     # gaps of 0.3 D, the first at 0.5 m/s, every collision with its restitution
-    sim, x, p0 = cradle(e, 1e-9, moving="cluster")
+    # (with step_end, each impact is met at the end of the step it falls in;
+    # the gaps are many steps wide, so they still come one pair at a time)
+    sim, x, p0 = cradle(e, 1e-9, moving=moving)
     v_exact, _n = cradle_oracle(x, [0.5, 0, 0, 0], D, lambda u: e)
     m = RHO_S * math.pi / 6.0 * D**3
     assert sim.momentum()[0] == pytest.approx(p0[0], rel=1e-12)
@@ -49,8 +59,8 @@ def test_newtons_cradle_with_clusters_conserves_momentum(e):
     if e == 1.0:
         # elastic collisions in flight are binary impacts as without
         # clusters: the exact sequence, energy kept
-        assert np.allclose(sim.vel[:, 0], v_exact, rtol=0, atol=1e-12)
-        assert energy == pytest.approx(0.5 * m * 0.5**2, rel=1e-12)
+        assert np.allclose(sim.vel[:, 0], v_exact, rtol=0, atol=exact_to)
+        assert energy == pytest.approx(0.5 * m * 0.5**2, rel=exact_to)
     else:
         # grains that stay touching after an impact press, they no longer
         # collide: the energy lies between the exact sequence's and that of
@@ -122,16 +132,26 @@ def heap(moving="cluster"):
                          "forcing: {kind: constant, mean: 0.0}\n" + particles(*rows))
 
 
-def test_a_heap_of_moving_grains_comes_to_rest_without_fallbacks():
-    sim = heap()
+@pytest.mark.parametrize("moving", ["cluster", STEP_END], ids=["located", "step_end"])
+def test_a_heap_of_moving_grains_comes_to_rest_without_fallbacks(moving):
+    sim = heap(moving)
     sim.advance(1000)  # 1 s
     stats = sim.stats_dict()
     free = ~sim.fixed
     # every grain at rest, and the upper ones landed on moving ones
     assert np.all(sim.state[free] >= 4), sim.state[free]
     assert stats["cluster_member_steps"] > 0
-    for name in FALLBACKS + ("cluster_locked_overlaps", "degenerate_support_sets"):
+    for name in FALLBACKS + ("degenerate_support_sets",):
         assert stats[name] == 0, name
+    if moving == STEP_END:
+        # a pair locked by its members' supports and left overlapping at a
+        # step's end is pushed apart, its members off their supports (a
+        # counted fallback that keeps the velocities): step_end meets such
+        # pairs only there, so it may need it; the bound is the one set for
+        # any remaining fallback, 1e-3 per moving grain-step
+        assert stats["cluster_locked_overlaps"] < 1e-3 * stats["cluster_member_steps"]
+    else:
+        assert stats["cluster_locked_overlaps"] == 0
     assert sim.fault() is None
     # at rest where the heap's grains stand: on the layer or on each other,
     # none below the first layer's pockets
@@ -139,3 +159,45 @@ def test_a_heap_of_moving_grains_comes_to_rest_without_fallbacks():
     budget = sim.momentum_budget()
     weight = np.linalg.norm(budget["sources"]["weight"])
     assert np.linalg.norm(budget["unaccounted"]) < 1e-9 * weight
+
+
+
+@pytest.mark.parametrize("n_small", [1, 3])
+def test_a_group_moves_as_one_body_with_step_end_clusters(n_small):
+    sim = rolling_group(n_small, 6000, moving=STEP_END)
+    group = balance_speed([0.008] + [0.005] * n_small)
+    assert np.allclose(sim.vel[:, 0], group, rtol=1e-3, atol=0)
+    stats = sim.stats_dict()
+    assert stats["cluster_member_steps"] > (n_small + 1) * 1000
+    # no event cuts a step into legs once the group presses
+    assert stats["cluster_legs"] < 1.1 * stats["cluster_steps"]
+    for name in FALLBACKS:
+        assert stats[name] == 0, name
+    budget = sim.momentum_budget()
+    drag = np.linalg.norm(budget["sources"]["drag"])
+    assert abs(budget["sources"]["contacts_between_moving"][0]) < 1e-12 * drag
+    assert budget["unaccounted_relative"] < 1e-9
+
+
+def test_step_end_clusters_on_the_paper_bed_keep_momentum_and_physical_speeds():
+    sim = paper_bed(sets=("collisions.moving=cluster", "collisions.cluster_events=step_end"))
+    u_bar = sim.prm.u_bar
+    vmax = 0.0
+    for _chunk in range(5):
+        sim.advance(40)  # 5 x 0.08 s at 2 ms
+        assert sim.fault() is None
+        vmax = max(vmax, float(np.linalg.norm(sim.vel, axis=1).max()))
+    # no grain driven past the flow: a kick from the contact forces would be
+    # a wedge's force (the faults of earlier attempts ran to 2-26 m/s)
+    assert vmax < 1.5 * u_bar
+    stats = sim.stats_dict()
+    assert stats["cluster_steps"] > 1000
+    # one leg per cluster step, bar the choices of supports at a leg's start
+    assert stats["cluster_legs"] < 1.5 * stats["cluster_steps"]
+    # touching moving grains press inside clusters instead of colliding
+    assert stats["binary_impacts"] < 0.1 * stats["moving_grain_steps"]
+    assert stats["cluster_steps_cut"] < 0.01 * stats["cluster_steps"]
+    budget = sim.momentum_budget()
+    drag = np.linalg.norm(budget["sources"]["drag"])
+    assert np.linalg.norm(budget["sources"]["contacts_between_moving"]) < 1e-9 * drag
+    assert budget["unaccounted_relative"] < 1e-9

@@ -135,8 +135,11 @@ OPTIONS = ("forcing.profile=log", "physics.lift=true", "collisions.law=measured"
 @pytest.mark.slow
 @pytest.mark.parametrize("buried, options", [("sheltered", ()), ("exposed", ()),
                                              ("sheltered", OPTIONS),
-                                             ("sheltered", ("collisions.moving=cluster",))],
-                         ids=["sheltered", "exposed", "sheltered-options", "sheltered-clusters"])
+                                             ("sheltered", ("collisions.moving=cluster",)),
+                                             ("sheltered", ("collisions.moving=cluster",
+                                                            "collisions.cluster_events=step_end"))],
+                         ids=["sheltered", "exposed", "sheltered-options", "sheltered-clusters",
+                              "sheltered-step-end-clusters"])
 def test_direct_and_shortcut_engines_agree(buried, options):
     runs = []
     for direct in ("false", "true"):

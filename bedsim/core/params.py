@@ -43,7 +43,8 @@ Params = namedtuple("Params", [
     "lift_on",      # 1: lift from the top and bottom slices (Wiberg & Smith 1985)
     "c_lift",       # lift coefficient C_L
     "binary",       # 1: binary collisions between moving grains, 0: refuse (revert)
-    "cluster",      # 1: touching moving grains are stepped together (with binary impacts)
+    "cluster",      # touching moving grains stepped together (with binary impacts): 0 off,
+                    # 1 events located, 2 events at the step's end (bedsim.core.step.cluster)
     "tol",          # contact tolerance [m]
     "length", "width",  # periodic box [m]
     "u_bar",        # mean (advection) velocity [m/s]; 0 is still water
@@ -96,7 +97,8 @@ def make_params(case, *, d50, r_max, forcing, z_top=0.0, d84=None, planted_sink=
         lift_on=int(phys.lift and phys.drag),
         c_lift=float(case.lift.coefficient),
         binary=int(case.collisions.moving in ("binary", "cluster")),
-        cluster=int(case.collisions.moving == "cluster"),
+        cluster=(0 if case.collisions.moving != "cluster"
+                 else 1 if case.collisions.cluster_events == "located" else 2),
         tol=case.collisions.tolerance,
         length=case.domain.length,
         width=case.domain.width,

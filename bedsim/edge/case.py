@@ -326,6 +326,11 @@ SCHEMA: tuple[Key, ...] = (
         "Collisions among moving grains: `binary`, `cluster` (touching moving grains "
         "stepped together, docs/engine.md) or `refuse` (the paper's rule).",
         choices=("binary", "cluster", "refuse")),
+    Key("collisions.cluster_events", "choice", "located", "-",
+        "Events inside a cluster's step: `located` (in time order, the step cut into legs) "
+        "or `step_end` (one leg over the step; contacts it made met where it ends, "
+        "docs/engine.md).", choices=("located", "step_end"),
+        when=("collisions.moving", ("cluster",))),
     Key("collisions.tolerance", "float", 1.0e-9, "m",
         "Contact tolerance; must be < 1e-3 x the smallest grain diameter.", gt=0),
     Key("flux.bin", "float", 0.2, "s", "Width of the time bins of the transport rate.", gt=0),

@@ -120,9 +120,37 @@ SEPARATE_ROUNDS = 8
 """Rounds of the positional projection (:func:`_separate`) at most; two or
 three suffice unless the supports lock a pair."""
 
+STEP_END_MEMBERS = 1024
+"""Grains in one cluster at most with ``collisions.cluster_events:
+step_end`` (never more than the bed holds)."""
+
+STEP_END_MEMBER_PAIRS = 8192
+"""Pairs of members in one cluster at most with ``step_end``."""
+
+STEP_END_PAIRS = 16384
+"""Pairs in one cluster at most with ``step_end``: those of members, then
+each member with the resting grains it can meet within the step."""
+
+LOCATED, STEP_END = 1, 2
+"""``prm.cluster``: events inside a cluster's step located in time order,
+or met where the step ends (``collisions.cluster_events``)."""
+
 SEPARATING = 1e-9
 """Normal relative speed [m/s] above which a touching pair separates (it
 does not press)."""
+
+
+@jit
+def step_end(prm):
+    """Are a cluster's events met where its step ends
+    (``collisions.cluster_events: step_end``)?"""
+    return prm.cluster == STEP_END
+
+
+@jit
+def member_cap(prm):
+    """Grains in one cluster at most."""
+    return STEP_END_MEMBERS if step_end(prm) else MAX_MEMBERS
 
 
 @jit
@@ -135,11 +163,13 @@ def cluster_gap(prm):
 
 
 @jit
-def make_cluster(n, on):
+def make_cluster(n, prm):
     """The work arrays of a cluster's step for a bed of ``n`` grains (tiny
-    ones when clusters are off, ``on`` False)."""
-    m = MAX_MEMBERS if on else 1
-    p = MAX_PAIRS if on else 1
+    ones when clusters are off). Memory: about ``8 M (2 n + 40)`` bytes for
+    ``M`` members at most (:func:`member_cap`, at most ``n``)."""
+    on = prm.cluster != 0
+    m = min(member_cap(prm), max(n, 1)) if on else 1
+    p = (STEP_END_PAIRS if step_end(prm) else MAX_PAIRS) if on else 1
     lw = 2 * n + 2 if on else 1
     return Cluster(np.empty(m, dtype=np.int64), np.empty((m, 2), dtype=np.int64),
                    np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64),
@@ -196,7 +226,7 @@ def _speed(v, i):
 @jit
 def find_clusters(g, grid, prm, slack, cand, cl):
     """Join the moving grains that touch, or can meet within the step
-    (:func:`meet_reach`), into clusters of at most ``MAX_MEMBERS``
+    (:func:`meet_reach`), into clusters of at most :func:`member_cap`
     (union-find over such pairs, in index order; ``slack`` [m] bounds any
     grain's motion in the step). Leaves
     in ``cl`` (5, N): each grain's cluster root, the root's size, and the
@@ -204,6 +234,7 @@ def find_clusters(g, grid, prm, slack, cand, cl):
     (``FIRST`` at the root, ``NEXT`` per member; ``NONE`` ends it)."""
     n = g.pos.shape[0]
     gap_max = cluster_gap(prm)
+    cap = member_cap(prm)
     for i in range(n):
         cl[ROOT, i] = i
         cl[SIZE, i] = 1
@@ -226,7 +257,7 @@ def find_clusters(g, grid, prm, slack, cand, cl):
                 continue
             a = _root(cl, i)
             b = _root(cl, j)
-            if a == b or cl[SIZE, a] + cl[SIZE, b] > MAX_MEMBERS:
+            if a == b or cl[SIZE, a] + cl[SIZE, b] > cap:
                 continue
             if b < a:
                 a, b = b, a
@@ -504,8 +535,9 @@ def _separate(c, nm, npairs, x, v, w, imp):
         worst = 0.0
         for p in range(npairs):
             gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
-            worst = max(worst, -gap)
-            c.use[p] = gap < gap_max
+            c.use[p] = gap < gap_max and _settled_pair(c, p, prm)
+            if c.use[p]:
+                worst = max(worst, -gap)
             c.q[p] = gap
             c.lc[p] = 0.0
             if c.use[p]:
@@ -530,7 +562,7 @@ def _release_locked(c, nm, npairs, x, v, w):
     g, prm = w.grains, w.prm
     for p in range(npairs):
         gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
-        if gap >= -0.1 * prm.tol:
+        if gap >= -0.1 * prm.tol or not _settled_pair(c, p, prm):
             continue
         w.ledger.stats[STAT_CLUSTER_LOCKED] += 1
         a, b = c.pa[p], c.pb[p]
@@ -584,7 +616,7 @@ def cluster_impulses(c, nm, npairs, x, v, w, imp):
         gap, vn, _d, _v2 = _pair_normal(c, p, x, v, w)
         c.q[p] = vn
         c.lc[p] = 0.0
-        use[p] = gap < gap_max
+        use[p] = gap < gap_max and _settled_pair(c, p, prm)
         if use[p] and vn < 0.0:
             # an approach, not a press: the restitution law on it
             c.q[p] = (1.0 + _restitution(c, p, vn, w)) * vn
@@ -628,26 +660,119 @@ def _activate(c, nm, x, v, w):
     g, prm, scr = w.grains, w.prm, w.scr
     gap_max = cluster_gap(prm)
     npairs = c.cnt[0]
-    for m in range(nm):
+    if step_end(prm):
+        npairs = _static_pairs_in_reach(c, nm, x, v, w, npairs)
+    for m in range(0 if step_end(prm) else nm):
         i = c.m[m]
         kt = resting_contacts(i, x[m], g.radius[i], g, w.grid, prm, w.slack, scr, False,
                               TOUCH_TOL_SCALE)
         for s in range(max(kt, 0)):
             j = scr.idx[s]
-            if j == c.sups[m, 0] or (c.k[m] == 2 and j == c.sups[m, 1]):
+            if _own_support(c, m, j):
                 continue
-            if npairs >= c.pa.shape[0]:
-                w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
+            npairs = _bed_pair(c, m, j, npairs, w)
+            if npairs < 0:
+                npairs = c.pa.shape[0]
                 break
-            c.pa[npairs] = m
-            c.pb[npairs] = -1
-            c.pj[npairs] = j
-            npairs += 1
     c.cnt[1] = npairs
     for p in range(npairs):
         gap, vn, _d, _v2 = _pair_normal(c, p, x, v, w)
         c.act[p] = gap < gap_max and vn <= SEPARATING
         c.lc[p] = 0.0
+    return npairs
+
+
+@jit
+def _bed_pair(c, m, j, npairs, w):
+    """Pair ``npairs`` of member ``m`` with resting or fixed grain ``j`` (or
+    the floor). Returns the number of pairs, or -1 when the cluster is full
+    (counted in ``cluster_pairs_dropped``)."""
+    if npairs >= c.pa.shape[0]:
+        w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
+        return -1
+    c.pa[npairs] = m
+    c.pb[npairs] = -1
+    c.pj[npairs] = j
+    return npairs + 1
+
+
+@jit
+def _static_pairs_in_reach(c, nm, x, v, w, npairs):
+    """Step-end mode: the resting and fixed grains (and the floor) each
+    member can meet within the step (:func:`meet_reach`), besides its
+    supports, become pairs of it after the first ``npairs``. Returns the
+    number of pairs."""
+    g, prm, scr = w.grains, w.prm, w.scr
+    grid = w.grid
+    for m in range(nm):
+        i = c.m[m]
+        r = g.radius[i]
+        reach = meet_reach(_speed(v, m), 0.0, prm)
+        rr = r + prm.r_max + reach
+        cnt = gather(x[m, 0], x[m, 1], rr, x[m, 2] - rr, x[m, 2] + rr, grid.head, grid.nxt,
+                     grid.dims, grid.sizes, scr.cand)
+        for e in range(max(cnt, 0) + 1):
+            j = scr.cand[e] if e < cnt else FLOOR
+            if j == i or _own_support(c, m, j) or (j != FLOOR and not _static(g, j)):
+                continue
+            if surface_gap(x[m], r, j, g.pos, g.radius, prm.length, prm.width) >= reach:
+                continue
+            npairs = _bed_pair(c, m, j, npairs, w)
+            if npairs < 0:
+                return c.pa.shape[0]
+    return npairs
+
+
+@jit
+def _settled_pair(c, p, prm):
+    """Does pair ``p`` take part in the positional and velocity problems?
+    With ``step_end``, a member's contact with the bed that it did not press
+    on when the leg began waits for :func:`_bed_impacts`."""
+    if not step_end(prm) or p < c.cnt[0]:
+        return True
+    return c.act[p] and not _own_support(c, c.pa[p], c.pj[p])
+
+
+@jit
+def _own_support(c, m, j):
+    """Is grain ``j`` one of member ``m``'s supports?"""
+    return j == c.sups[m, 0] or (c.k[m] == 2 and j == c.sups[m, 1])
+
+
+@jit
+def _bed_impacts(c, nm, npairs, t, w):
+    """Step-end mode: each member that has run into a resting or fixed grain
+    (or the floor) besides its supports during the step, touching or
+    overlapping it and approaching, meets it now: the impact of one grain on
+    the bed (:func:`_impact`: out of the overlap, the restitution law,
+    new supports after a damped impact), the deepest first, at most twice
+    per member. Returns the number of pairs, those with the bed found afresh
+    around the members' new supports."""
+    gap_max = cluster_gap(w.prm)
+    for m in range(nm):
+        for _k in range(2):
+            worst = gap_max
+            jw = NONE
+            for p in range(c.cnt[0], npairs):
+                if c.pa[p] != m:
+                    continue
+                if c.act[p] or _own_support(c, m, c.pj[p]):
+                    continue
+                gap, vn, _d, _v2 = _pair_normal(c, p, c.x0, c.v0, w)
+                if gap < worst and vn < 0.0:
+                    worst = gap
+                    jw = c.pj[p]
+            if jw == NONE:
+                break
+            _impact(c, nm, npairs, m, jw, t, False, w)
+    # a damped impact chose new supports, and a support it left can touch:
+    # the pairs with the bed afresh, those touching in the problems that
+    # close the step
+    npairs = _static_pairs_in_reach(c, nm, c.x0, c.v0, w, c.cnt[0])
+    for p in range(c.cnt[0], npairs):
+        gap, _vn, _d, _v2 = _pair_normal(c, p, c.x0, c.v0, w)
+        c.act[p] = gap < gap_max
+    c.cnt[1] = npairs
     return npairs
 
 
@@ -817,9 +942,10 @@ def _gather(root, t, w):
     # every pair of members that can meet within the step (a member's
     # collision search passes over the other members)
     npairs = 0
+    cap = STEP_END_MEMBER_PAIRS if step_end(prm) else MAX_MEMBER_PAIRS
     for a in range(nm):
         for b in range(a + 1, nm):
-            if npairs >= MAX_MEMBER_PAIRS:
+            if npairs >= cap:
                 w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
                 continue
             c.pa[npairs] = a
@@ -917,7 +1043,7 @@ def _locate_loss(c, nm, npairs, t, h, lmin0, lmin, w):
 
 
 @jit
-def _skip_list(c, nm, npairs, m):
+def _skip_list(c, nm, npairs, m, prm):
     """The grains member ``m``'s collision search passes over, into
     ``c.skip``: the other members (their contacts are the cluster's pairs)
     and the resting grains it pressed on when the leg began (held by the
@@ -927,7 +1053,7 @@ def _skip_list(c, nm, npairs, m):
         c.skip[n] = c.m[e]
         n += 1
     for p in range(c.cnt[0], npairs):
-        if c.pa[p] == m and c.act[p]:
+        if c.pa[p] == m and (c.act[p] or step_end(prm)):
             c.skip[n] = c.pj[p]
             n += 1
     return n
@@ -944,7 +1070,7 @@ def _first_collision(c, nm, npairs, s_end, w):
     j_col = NONE
     xs = c.tmp[3]
     for m in range(nm):
-        n_skip = _skip_list(c, nm, npairs, m)
+        n_skip = _skip_list(c, nm, npairs, m, w.prm)
         ctx = _member_ctx(c, m, w)
         s, j = earliest_collision(c.x0[m], c.v0[m], s_end, c.x1[m], c.v1[m], ctx, w.grid,
                                   w.slack, xs, c.skip, n_skip)
@@ -992,7 +1118,7 @@ def advance_cluster(root, t, w):
             c.k[mloss] = 1
             continue
         s_end = h
-        if lmin < 0.0 and lmin0 >= 0.0:
+        if lmin < 0.0 and lmin0 >= 0.0 and not step_end(prm):
             s_end, mloss = _locate_loss(c, nm, npairs, tt, h, lmin0, lmin, w)
         # a pair that did not press meets inside the leg: the leg ends there
         # (the next one starts with their approach removed, pressing)
@@ -1000,7 +1126,7 @@ def advance_cluster(root, t, w):
         if s_end < h:
             cluster_rk4(c, nm, npairs, c.x0, c.v0, tt, s_end, c.xt, c.vt, w, c.imp[1])
             xe, ve = c.xt, c.vt
-        g_end = _open_gap(c, npairs, xe, ve, w)
+        g_end = np.inf if step_end(prm) else _open_gap(c, npairs, xe, ve, w)
         if g_end < 0.0:
             s_pair, _m = _locate(CONTACT, c, nm, npairs, tt, s_end, xe, ve,
                                  _open_gap(c, npairs, c.x0, c.v0, w), g_end, w)
@@ -1034,6 +1160,8 @@ def advance_cluster(root, t, w):
             break
     if not ended:
         stats[STAT_CLUSTER_CAP] += 1
+    if step_end(prm):
+        npairs = _bed_impacts(c, nm, npairs, tt, w)
     # an impact or a new choice of supports at the end moved a member: its
     # pairs apart again, and no approach among them
     _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)

@@ -138,7 +138,7 @@ def run_steps(nsteps, step0, g, ver, grid, flow, prm, led):
     done = np.zeros(n, dtype=np.bool_)
     resume = np.full((n, 2), -1.0)
     cl = np.zeros((5, n), dtype=np.int64)
-    clu = make_cluster(n, prm.cluster != 0)
+    clu = make_cluster(n, prm)
     for s in range(nsteps):
         t = (step0 + s) * prm.dt
         c0 = cycles()
