@@ -131,9 +131,9 @@ STEP_END_PAIRS = 16384
 """Pairs in one cluster at most with ``step_end``: those of members, then
 each member with the resting grains it can meet within the step."""
 
-LOCATED, STEP_END = 1, 2
-"""``prm.cluster``: events inside a cluster's step located in time order,
-or met where the step ends (``collisions.cluster_events``)."""
+STEP_END = 2
+"""``prm.cluster`` when events are met where a cluster's step ends
+(``collisions.cluster_events: step_end``; 1: located in time order)."""
 
 SEPARATING = 1e-9
 """Normal relative speed [m/s] above which a touching pair separates (it
@@ -740,6 +740,30 @@ def _own_support(c, m, j):
 
 
 @jit
+def _bed_pairs_of(c, npairs, m):
+    """The pairs of member ``m`` with the bed, ``range(lo, hi)``: those after
+    the members' pairs (``c.cnt[0]``) are in the order of their members
+    (:func:`_activate`), so two bisections find them without a pass over
+    the cluster's pairs."""
+    lo, hi = c.cnt[0], npairs
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if c.pa[mid] < m:
+            lo = mid + 1
+        else:
+            hi = mid
+    end = lo
+    hi = npairs
+    while end < hi:
+        mid = (end + hi) // 2
+        if c.pa[mid] <= m:
+            end = mid + 1
+        else:
+            hi = mid
+    return lo, end
+
+
+@jit
 def _bed_impacts(c, nm, npairs, t, w):
     """Step-end mode: each member that has run into a resting or fixed grain
     (or the floor) besides its supports during the step, touching or
@@ -750,12 +774,11 @@ def _bed_impacts(c, nm, npairs, t, w):
     around the members' new supports."""
     gap_max = cluster_gap(w.prm)
     for m in range(nm):
+        lo, hi = _bed_pairs_of(c, npairs, m)
         for _k in range(2):
             worst = gap_max
             jw = NONE
-            for p in range(c.cnt[0], npairs):
-                if c.pa[p] != m:
-                    continue
+            for p in range(lo, hi):
                 if c.act[p] or _own_support(c, m, c.pj[p]):
                     continue
                 gap, vn, _d, _v2 = _pair_normal(c, p, c.x0, c.v0, w)
@@ -1052,8 +1075,9 @@ def _skip_list(c, nm, npairs, m, prm):
     for e in range(nm):
         c.skip[n] = c.m[e]
         n += 1
-    for p in range(c.cnt[0], npairs):
-        if c.pa[p] == m and (c.act[p] or step_end(prm)):
+    lo, hi = _bed_pairs_of(c, npairs, m)
+    for p in range(lo, hi):
+        if c.act[p] or step_end(prm):
             c.skip[n] = c.pj[p]
             n += 1
     return n
