@@ -73,14 +73,19 @@ def test_newtons_cradle_with_clusters_conserves_momentum(e, moving, exact_to):
 
 
 @pytest.mark.parametrize("n_small", [1, 3])
-def test_a_group_of_touching_grains_moves_as_one_body(n_small):
-    sim = rolling_group(n_small, 6000, moving="cluster")
+@pytest.mark.parametrize("moving", ["cluster", STEP_END], ids=["located", "step_end"])
+def test_a_group_of_touching_grains_moves_as_one_body(n_small, moving):
+    sim = rolling_group(n_small, 6000, moving=moving)
     group = balance_speed([0.008] + [0.005] * n_small)
     assert np.allclose(sim.vel[:, 0], group, rtol=1e-3, atol=0)
     stats = sim.stats_dict()
     # once touching they step together: every grain in one cluster
-    assert stats["cluster_steps"] > 1000
     assert stats["cluster_member_steps"] > (n_small + 1) * 1000
+    if moving == STEP_END:
+        # no event cuts a step into legs once the group presses
+        assert stats["cluster_legs"] < 1.1 * stats["cluster_steps"]
+    else:
+        assert stats["cluster_steps"] > 1000
     for name in FALLBACKS:
         assert stats[name] == 0, name
     budget = sim.momentum_budget()
@@ -89,8 +94,8 @@ def test_a_group_of_touching_grains_moves_as_one_body(n_small):
     # equal and opposite forces
     assert abs(budget["sources"]["contacts_between_moving"][0]) < 1e-12 * drag
     assert budget["unaccounted_relative"] < 1e-9
-    # the line stays in touch within the cluster gap, g dt^2 / 2
-    for k in range(n_small):
+    # located: the line stays in touch within the cluster gap, g dt^2 / 2
+    for k in range(n_small if moving == "cluster" else 0):
         gap = (np.linalg.norm(sim.pos[k + 1] - sim.pos[k]) - 0.5 * (sim.radius[k] * 2
                + sim.radius[k + 1] * 2))
         assert -1e-8 < gap < 0.5 * 9.81 * 1e-6 + 1e-8
@@ -160,23 +165,6 @@ def test_a_heap_of_moving_grains_comes_to_rest_without_fallbacks(moving):
     weight = np.linalg.norm(budget["sources"]["weight"])
     assert np.linalg.norm(budget["unaccounted"]) < 1e-9 * weight
 
-
-
-@pytest.mark.parametrize("n_small", [1, 3])
-def test_a_group_moves_as_one_body_with_step_end_clusters(n_small):
-    sim = rolling_group(n_small, 6000, moving=STEP_END)
-    group = balance_speed([0.008] + [0.005] * n_small)
-    assert np.allclose(sim.vel[:, 0], group, rtol=1e-3, atol=0)
-    stats = sim.stats_dict()
-    assert stats["cluster_member_steps"] > (n_small + 1) * 1000
-    # no event cuts a step into legs once the group presses
-    assert stats["cluster_legs"] < 1.1 * stats["cluster_steps"]
-    for name in FALLBACKS:
-        assert stats[name] == 0, name
-    budget = sim.momentum_budget()
-    drag = np.linalg.norm(budget["sources"]["drag"])
-    assert abs(budget["sources"]["contacts_between_moving"][0]) < 1e-12 * drag
-    assert budget["unaccounted_relative"] < 1e-9
 
 
 def test_step_end_clusters_on_the_paper_bed_keep_momentum_and_physical_speeds():
