@@ -189,3 +189,25 @@ def test_step_end_clusters_on_the_paper_bed_keep_momentum_and_physical_speeds():
     drag = np.linalg.norm(budget["sources"]["drag"])
     assert np.linalg.norm(budget["sources"]["contacts_between_moving"]) < 1e-9 * drag
     assert budget["unaccounted_relative"] < 1e-9
+
+
+def test_step_end_clusters_on_the_paper_bed_at_a_higher_stage_break_no_guard_at_any_step():
+    # tau* about 0.18 (the series scaled by 1.2047), seed 1: clusters of some
+    # 500 grains. Earlier versions stopped here at the overlap guard at step
+    # 46 (a locked pair's projection moved three members by 0.6-1.2 mm, into
+    # a resting grain outside their pairs), at step 48 (the push of a locked
+    # pair closed another pair and nothing opened it again) and, once those
+    # were mended, spent minutes in step 111 (a member pushed off its support
+    # met that support afresh at the start of every leg)
+    sim = paper_bed(sets=("forcing.scale=1.2047", "seed=1", "collisions.moving=cluster",
+                          "collisions.cluster_events=step_end"))
+    for _step in range(125):
+        sim.advance(1)
+        assert sim.fault() is None, sim.step
+    stats = sim.stats_dict()
+    assert stats["cluster_member_steps"] > 50000
+    # no storm of legs: each cluster step is one leg, bar the supports
+    # chosen afresh where a leg starts
+    assert stats["cluster_legs"] < 2.5 * stats["cluster_steps"]
+    assert stats["cluster_event_cap_hits"] == 0
+    assert sim.momentum_budget()["unaccounted_relative"] < 1e-9

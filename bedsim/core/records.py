@@ -153,7 +153,7 @@ Cluster = namedtuple("Cluster", [
     "qc", "lcc",  # (P,) float64 free term and unknowns of the problem on them
     "pj",    # (P,) int64 the resting or fixed grain (or FLOOR) of a pair with pb = -1
     "fs",    # (M, 3) float64 [N] or [N s] the part of fi from resting grains
-    "skip",  # (M + P,) int64 the grains a member's collision search passes over
+    "skip",  # (M + P + 2,) int64 the grains a member's collision search passes over
     "xr", "vr",  # (M, 3) float64 the last full leg's RK4 end, before settling [m, m/s]
     "cnt",   # (2,) int64 pairs of members, all pairs
     "fp",    # (M, 3) float64 [N] or [N s] the pairs' net force on each member while solving

@@ -116,9 +116,23 @@ between its normal and every free direction below 1e-3): it takes no force
 or impulse in the problems of the cluster (its supports carry them), and an
 overlap of it is released (:func:`_release_locked`)."""
 
+LOCKED_POSITION = 1e-2
+"""The same for the positional projection (:func:`_separate`): a pair that
+only a move of its members more than about ten times its overlap could
+open (the cosine between its normal and every free direction below 0.1) is
+locked there, and released along its normal. The linear problem would move
+a member by ``overlap / cos``: at ``LOCKED``'s cosine of 1e-3, a millimetre
+for a micrometre's overlap, a jump with no velocity behind it, into grains
+the cluster's pairs do not hold."""
+
 SEPARATE_ROUNDS = 8
 """Rounds of the positional projection (:func:`_separate`) at most; two or
 three suffice unless the supports lock a pair."""
+
+REACH_PASSES = 3
+"""Passes of the positional projection where a cluster's step ends, with
+the pairs with the bed found afresh between them, at most
+(:func:`_apart_in_reach`)."""
 
 STEP_END_MEMBERS = 1024
 """Grains in one cluster at most with ``collisions.cluster_events:
@@ -184,7 +198,8 @@ def make_cluster(n, prm):
                    np.zeros(p), np.zeros((2, N_SOURCES, 3)), np.zeros((4, 3)),
                    np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(p, dtype=np.bool_),
                    np.zeros(p, dtype=np.int64), np.zeros(p), np.zeros(p),
-                   np.zeros(p, dtype=np.int64), np.zeros((m, 3)), np.zeros(m + p, dtype=np.int64),
+                   np.zeros(p, dtype=np.int64), np.zeros((m, 3)),
+                   np.zeros(m + p + 2, dtype=np.int64),
                    np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(2, dtype=np.int64),
                    np.zeros((m, 3)))
 
@@ -364,9 +379,10 @@ def _pair_normal(c, p, x, v, w):
 
 
 @jit
-def _solve_pairs(c, npairs, use):
+def _solve_pairs(c, npairs, use, locked):
     """Solve the complementarity problem of the pairs in ``use`` (free term
-    ``c.q``, warm start and result ``c.lc``; 0 for the others), without its
+    ``c.q``, warm start and result ``c.lc``; 0 for the others, and for those
+    whose ``W_cc`` is below ``locked`` times its free value), without its
     matrix (:func:`bedsim.core.lcp.solve_pgs`): each pair's normal response
     to the others' forces comes from ``c.ana``/``c.anb`` (``A n`` of each
     side) and the net pair force on each member."""
@@ -393,7 +409,7 @@ def _solve_pairs(c, npairs, use):
         # (W_cc = (t . n)^2 / M for a direction t of motion), and removing
         # its free term would take a force, and give a velocity, of order
         # 1 / (t . n); its supports carry it instead
-        c.dg[u] = d if d >= LOCKED * free else 0.0
+        c.dg[u] = d if d >= locked * free else 0.0
     solve_pgs(c.pa, c.pb, c.ana, c.anb, c.pn, c.dg, c.qc, c.ix, nu, c.lcc, c.fp, 1e-10)
     for u in range(nu):
         c.lc[c.ix[u]] = c.lcc[u]
@@ -448,7 +464,7 @@ def cluster_accel(c, nm, npairs, x, v, t, w, acc):
         if b >= 0:
             c.q[p] -= acc[b, 0] * c.pn[p, 0] + acc[b, 1] * c.pn[p, 1] + acc[b, 2] * c.pn[p, 2]
         _pair_response(c, p)
-    _solve_pairs(c, npairs, c.use)
+    _solve_pairs(c, npairs, c.use, LOCKED)
     _pair_forces(c, nm, npairs, c.fi)
     tot = c.tmp[1]
     for m in range(nm):
@@ -523,10 +539,23 @@ def _separate(c, nm, npairs, x, v, w, imp):
     the square of the last displacement).
 
     A pair that the supports lock (neither member can open it without
-    leaving a support) is pushed apart along its normal, and its members
-    leave their supports: they fall back onto them in the next leg
-    (``cluster_locked_overlaps``). The velocities are not changed (but for
-    the projection onto the supports, booked)."""
+    leaving a support, or only by a move of more than about ten times its
+    overlap: ``LOCKED_POSITION``) is pushed apart along its normal, and its
+    members leave their supports: they fall back onto them in the next leg
+    (``cluster_locked_overlaps``). The push can close another pair of them,
+    so the projection is done once more with them free. The velocities are
+    not changed (but for the projection onto the supports, booked)."""
+    for _attempt in range(2):
+        if _project_apart(c, nm, npairs, x, v, w, imp):
+            return
+        _release_locked(c, nm, npairs, x, v, w)
+
+
+@jit
+def _project_apart(c, nm, npairs, x, v, w, imp):
+    """The rounds of :func:`_separate`'s projection; returns whether no pair
+    overlaps by more than a tenth of the tolerance (False too once a round
+    moves no member: what overlaps then is locked)."""
     prm = w.prm
     gap_max = cluster_gap(prm)
     dx = c.tmp[2]
@@ -543,15 +572,19 @@ def _separate(c, nm, npairs, x, v, w, imp):
             if c.use[p]:
                 _pair_response(c, p)
         if worst < 0.1 * prm.tol:
-            return
-        _solve_pairs(c, npairs, c.use)
+            return True
+        _solve_pairs(c, npairs, c.use, LOCKED_POSITION)
         _pair_forces(c, nm, npairs, c.fi)
+        moved = False
         for m in range(nm):
             _inverse_mass(c.fi[m], c.nrm[m], c.k[m], c.mn[m], c.mt[m], dx)
             for q in range(3):
                 x[m, q] += dx[q]
+                moved = moved or dx[q] != 0.0
+        if not moved:
+            return False
         _onto_own_supports(c, nm, x, v, w, imp)
-    _release_locked(c, nm, npairs, x, v, w)
+    return False
 
 
 @jit
@@ -627,7 +660,7 @@ def cluster_impulses(c, nm, npairs, x, v, w, imp):
             c.q[p] = 0.0
     if not need:
         return
-    _solve_pairs(c, npairs, use)
+    _solve_pairs(c, npairs, use, LOCKED)
     _pair_forces(c, nm, npairs, c.fi)
     dv = c.tmp[2]
     for m in range(nm):
@@ -735,8 +768,9 @@ def _settled_pair(c, p, prm):
 
 @jit
 def _own_support(c, m, j):
-    """Is grain ``j`` one of member ``m``'s supports?"""
-    return j == c.sups[m, 0] or (c.k[m] == 2 and j == c.sups[m, 1])
+    """Is grain ``j`` one of member ``m``'s supports? (Not one it has left:
+    ``c.sups`` keeps those past ``c.k``.)"""
+    return (c.k[m] >= 1 and j == c.sups[m, 0]) or (c.k[m] == 2 and j == c.sups[m, 1])
 
 
 @jit
@@ -788,14 +822,55 @@ def _bed_impacts(c, nm, npairs, t, w):
             if jw == NONE:
                 break
             _impact(c, nm, npairs, m, jw, t, False, w)
-    # a damped impact chose new supports, and a support it left can touch:
-    # the pairs with the bed afresh, those touching in the problems that
-    # close the step
+    # a damped impact chose new supports, and a support it left can touch
+    return _bed_pairs_afresh(c, nm, w)
+
+
+@jit
+def _bed_pairs_afresh(c, nm, w):
+    """Step-end mode, where the step ends: the pairs of the members with the
+    resting grains (and the floor) within reach of their state (``c.x0``,
+    ``c.v0``) found again (:func:`_static_pairs_in_reach`), all of them in
+    the problems that close the step: each takes part once it is within
+    the cluster gap, touching or closed by the positional projection.
+    Returns the number of pairs."""
     npairs = _static_pairs_in_reach(c, nm, c.x0, c.v0, w, c.cnt[0])
     for p in range(c.cnt[0], npairs):
-        gap, _vn, _d, _v2 = _pair_normal(c, p, c.x0, c.v0, w)
-        c.act[p] = gap < gap_max
+        c.act[p] = True
     c.cnt[1] = npairs
+    return npairs
+
+
+@jit
+def _apart_in_reach(c, nm, npairs, w):
+    """Step-end mode, where the step ends: every member onto its supports and
+    the pairs apart (:func:`_separate`). A resting grain the projection can
+    close on is a pair only if it was within the member's reach
+    (:func:`meet_reach`) where the pairs were found: a member moved by more
+    than half its reach has its pairs with the bed found afresh and the
+    projection done again, ``REACH_PASSES`` times at most; so has a member
+    that a locked pair pushed off its supports (:func:`_release_locked`),
+    whose supports are now grains it can be pushed into. Returns the number
+    of pairs."""
+    prm, stats = w.prm, w.ledger.stats
+    for _pass in range(REACH_PASSES):
+        for m in range(nm):
+            for q in range(3):
+                c.xt[m, q] = c.x0[m, q]
+        locked = stats[STAT_CLUSTER_LOCKED]
+        _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)
+        _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
+        far = stats[STAT_CLUSTER_LOCKED] > locked
+        for m in range(nm):
+            d2 = 0.0
+            for q in range(3):
+                d2 += (c.x0[m, q] - c.xt[m, q]) ** 2
+            if far or d2 > (0.5 * meet_reach(_speed(c.v0, m), 0.0, prm)) ** 2:
+                far = True
+                break
+        if not far:
+            break
+        npairs = _bed_pairs_afresh(c, nm, w)
     return npairs
 
 
@@ -1070,7 +1145,8 @@ def _skip_list(c, nm, npairs, m, prm):
     """The grains member ``m``'s collision search passes over, into
     ``c.skip``: the other members (their contacts are the cluster's pairs)
     and the resting grains it pressed on when the leg began (held by the
-    pairs' forces, not met afresh). Returns how many."""
+    pairs' forces, not met afresh); with ``step_end``, all its pairs with
+    the bed and the supports it has left. Returns how many."""
     n = 0
     for e in range(nm):
         c.skip[n] = c.m[e]
@@ -1080,6 +1156,14 @@ def _skip_list(c, nm, npairs, m, prm):
         if c.act[p] or step_end(prm):
             c.skip[n] = c.pj[p]
             n += 1
+    if step_end(prm):
+        # supports a member has let go inside the step (a locked pair's
+        # push, :func:`_release_locked`): touching, not among its pairs
+        # until they are found afresh, and met where the step ends
+        for s in range(c.k[m], 2):
+            if c.sups[m, s] != NONE:
+                c.skip[n] = c.sups[m, s]
+                n += 1
     return n
 
 
@@ -1184,12 +1268,14 @@ def advance_cluster(root, t, w):
             break
     if not ended:
         stats[STAT_CLUSTER_CAP] += 1
-    if step_end(prm):
-        npairs = _bed_impacts(c, nm, npairs, tt, w)
     # an impact or a new choice of supports at the end moved a member: its
     # pairs apart again, and no approach among them
-    _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)
-    _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
+    if step_end(prm):
+        npairs = _bed_impacts(c, nm, npairs, tt, w)
+        npairs = _apart_in_reach(c, nm, npairs, w)
+    else:
+        _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)
+        _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
     cluster_impulses(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
     _write_back(c, nm, x_start, w)
     for m in range(nm):
