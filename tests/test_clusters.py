@@ -15,6 +15,7 @@ signs.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -191,6 +192,29 @@ def test_step_end_clusters_on_the_paper_bed_keep_momentum_and_physical_speeds():
     assert budget["unaccounted_relative"] < 1e-9
 
 
+DATA = Path(__file__).parent / "data"
+
+
+def test_step_end_cluster_on_the_floor_takes_one_step_in_a_few_legs():
+    # The paper bed at tau* about 0.18, seed 1, where step 329 begins, as an
+    # earlier version left it (its checkpoint, 150 kB). A member of a cluster
+    # of 451 touched the floor, a pair with the bed that step_end meets where
+    # the step ends; the collision search met the floor at s = 0 at every leg
+    # all the same: 5426 legs, the cap, 11 minutes for one step
+    sim = paper_bed(sets=("forcing.scale=1.2047", "seed=1", "collisions.moving=cluster",
+                          "collisions.cluster_events=step_end"))
+    sim.restore(dict(np.load(DATA / "paper_bed_tau018_seed1_step328.npz")))
+    before = sim.stats_dict()
+    for _step in range(3):
+        sim.advance(1)
+        assert sim.fault() is None, sim.step
+    stats = sim.stats_dict()
+    steps = stats["cluster_steps"] - before["cluster_steps"]
+    assert stats["cluster_member_steps"] - before["cluster_member_steps"] > 1000
+    assert stats["cluster_legs"] - before["cluster_legs"] < 2.5 * steps
+    assert stats["cluster_event_cap_hits"] == before["cluster_event_cap_hits"]
+
+
 def test_step_end_clusters_on_the_paper_bed_at_a_higher_stage_break_no_guard_at_any_step():
     # tau* about 0.18 (the series scaled by 1.2047), seed 1: clusters of some
     # 500 grains. Earlier versions stopped here at the overlap guard at step
@@ -198,10 +222,14 @@ def test_step_end_clusters_on_the_paper_bed_at_a_higher_stage_break_no_guard_at_
     # a resting grain outside their pairs), at step 48 (the push of a locked
     # pair closed another pair and nothing opened it again) and, once those
     # were mended, spent minutes in step 111 (a member pushed off its support
-    # met that support afresh at the start of every leg)
+    # met that support afresh at the start of every leg), and then broke it
+    # at step 288 (a member sped up within the step, from 9 mm/s to 0.25 m/s,
+    # closed on a member that had been beyond its reach, not one of its
+    # pairs). Later versions move differently from the first step, so these
+    # steps are where such faults were seen, not a replay of them
     sim = paper_bed(sets=("forcing.scale=1.2047", "seed=1", "collisions.moving=cluster",
                           "collisions.cluster_events=step_end"))
-    for _step in range(125):
+    for _step in range(300):
         sim.advance(1)
         assert sim.fault() is None, sim.step
     stats = sim.stats_dict()

@@ -157,6 +157,10 @@ Cluster = namedtuple("Cluster", [
     "xr", "vr",  # (M, 3) float64 the last full leg's RK4 end, before settling [m, m/s]
     "cnt",   # (2,) int64 pairs of members, all pairs
     "fp",    # (M, 3) float64 [N] or [N s] the pairs' net force on each member while solving
+    "nb",    # (M, K) int64 the resting and fixed grains near each member (step_end)
+    "nnb",   # (M,) int64 how many (-1: none gathered in this step, or more than K)
+    "xnb",   # (M, 3) float64 where each member's nb were gathered [m]
+    "rnb",   # (M,) float64 the surface gap [m] within which nb holds every such grain
 ])
 """The work arrays of the step of one cluster of touching moving grains."""
 

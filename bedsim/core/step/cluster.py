@@ -38,7 +38,7 @@ import numpy as np
 
 from bedsim.core.collisions import impact_on_rest, rebound_restitution, reduced, stokes_number
 from bedsim.core.geometry import dot3, min_image, surface_gap
-from bedsim.core.jit import jit
+from bedsim.core.jit import cycles, jit
 from bedsim.core.lcp import solve_pgs
 from bedsim.core.motion import (
     constrained_accel,
@@ -50,6 +50,12 @@ from bedsim.core.neighbours import gather
 from bedsim.core.records import Cluster, Motion, Scratch
 from bedsim.core.state import FLOOR, NONE, RESTING
 from bedsim.core.step.diagnostics import (
+    PHASE_COLLIDE,
+    PHASE_IMPACT,
+    PHASE_INTEGRATE,
+    PHASE_SETTLE,
+    PHASE_SUPPORTS,
+    PHASE_WAKE,
     STAT_AMBIGUOUS,
     STAT_CLUSTER_CAP,
     STAT_CLUSTER_CUTS,
@@ -145,6 +151,11 @@ STEP_END_PAIRS = 16384
 """Pairs in one cluster at most with ``step_end``: those of members, then
 each member with the resting grains it can meet within the step."""
 
+NEAR_BED = 64
+"""Resting and fixed grains near one member kept for the searches of its
+pairs with the bed within a step (:func:`_near_bed`); a member with more is
+searched for in the cell grid each time."""
+
 STEP_END = 2
 """``prm.cluster`` when events are met where a cluster's step ends
 (``collisions.cluster_events: step_end``; 1: located in time order)."""
@@ -201,7 +212,8 @@ def make_cluster(n, prm):
                    np.zeros(p, dtype=np.int64), np.zeros((m, 3)),
                    np.zeros(m + p + 2, dtype=np.int64),
                    np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(2, dtype=np.int64),
-                   np.zeros((m, 3)))
+                   np.zeros((m, 3)), np.zeros((m, NEAR_BED), dtype=np.int64),
+                   np.full(m, -1, dtype=np.int64), np.zeros((m, 3)), np.zeros(m))
 
 
 @jit
@@ -352,6 +364,15 @@ def _frames(c, nm, x, w):
 
 
 @jit
+def _member_offset(a, b, x, prm):
+    """``x[a] - x[b]`` [m] (nearest periodic image) and its length."""
+    dx = min_image(x[a, 0] - x[b, 0], prm.length)
+    dy = min_image(x[a, 1] - x[b, 1], prm.width)
+    dz = x[a, 2] - x[b, 2]
+    return dx, dy, dz, math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@jit
 def _pair_normal(c, p, x, v, w):
     """Normal of pair ``p`` (from ``pb``, or the resting grain ``pj``,
     toward ``pa``) into ``c.pn[p]``; returns ``(gap [m], normal relative
@@ -364,10 +385,7 @@ def _pair_normal(c, p, x, v, w):
         vn = v[a, 0] * c.pn[p, 0] + v[a, 1] * c.pn[p, 1] + v[a, 2] * c.pn[p, 2]
         v2 = v[a, 0] ** 2 + v[a, 1] ** 2 + v[a, 2] ** 2
         return gap, vn, (1.0 / dinv if dinv > 0.0 else np.inf), v2
-    dx = min_image(x[a, 0] - x[b, 0], prm.length)
-    dy = min_image(x[a, 1] - x[b, 1], prm.width)
-    dz = x[a, 2] - x[b, 2]
-    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    dx, dy, dz, dist = _member_offset(a, b, x, prm)
     c.pn[p, 0], c.pn[p, 1], c.pn[p, 2] = dx / dist, dy / dist, dz / dist
     vn = 0.0
     v2 = 0.0
@@ -376,6 +394,31 @@ def _pair_normal(c, p, x, v, w):
         vn += dv * c.pn[p, q]
         v2 += dv * dv
     return dist - g.radius[c.m[a]] - g.radius[c.m[b]], vn, dist, v2
+
+
+@jit
+def _own_response(c, p):
+    """``W_cc`` of pair ``p``: its normal acceleration under its own unit
+    force (:func:`_pair_response` first)."""
+    d = dot3(c.ana[p], c.pn[p])
+    if c.pb[p] >= 0:
+        d += dot3(c.anb[p], c.pn[p])
+    return d
+
+
+@jit
+def _locked(c, p, locked):
+    """Do its members' supports lock pair ``p``: is its ``W_cc`` below
+    ``locked`` times its free value ``1/M_a + 1/M_b``? Such a pair barely
+    moves under its own force (``W_cc = (t . n)^2 / M`` for a direction
+    ``t`` of motion), and removing its free term would take a force, and
+    give a velocity, of order ``1 / (t . n)``; its supports carry it
+    instead."""
+    a, b = c.pa[p], c.pb[p]
+    free = 1.0 / c.mn[a]
+    if b >= 0:
+        free += 1.0 / c.mn[b]
+    return _own_response(c, p) < locked * free
 
 
 @jit
@@ -399,17 +442,7 @@ def _solve_pairs(c, npairs, use, locked):
         p = c.ix[u]
         c.qc[u] = c.q[p]
         c.lcc[u] = c.lc[p]
-        a, b = c.pa[p], c.pb[p]
-        d = dot3(c.ana[p], c.pn[p])
-        free = 1.0 / c.mn[a]
-        if b >= 0:
-            d += dot3(c.anb[p], c.pn[p])
-            free += 1.0 / c.mn[b]
-        # a pair the supports lock: it barely moves under its own force
-        # (W_cc = (t . n)^2 / M for a direction t of motion), and removing
-        # its free term would take a force, and give a velocity, of order
-        # 1 / (t . n); its supports carry it instead
-        c.dg[u] = d if d >= locked * free else 0.0
+        c.dg[u] = 0.0 if _locked(c, p, locked) else _own_response(c, p)
     solve_pgs(c.pa, c.pb, c.ana, c.anb, c.pn, c.dg, c.qc, c.ix, nu, c.lcc, c.fp, 1e-10)
     for u in range(nu):
         c.lc[c.ix[u]] = c.lcc[u]
@@ -565,12 +598,11 @@ def _project_apart(c, nm, npairs, x, v, w, imp):
         for p in range(npairs):
             gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
             c.use[p] = gap < gap_max and _settled_pair(c, p, prm)
-            if c.use[p]:
-                worst = max(worst, -gap)
             c.q[p] = gap
             c.lc[p] = 0.0
             if c.use[p]:
                 _pair_response(c, p)
+                worst = max(worst, -gap)
         if worst < 0.1 * prm.tol:
             return True
         _solve_pairs(c, npairs, c.use, LOCKED_POSITION)
@@ -735,17 +767,14 @@ def _static_pairs_in_reach(c, nm, x, v, w, npairs):
     member can meet within the step (:func:`meet_reach`), besides its
     supports, become pairs of it after the first ``npairs``. Returns the
     number of pairs."""
-    g, prm, scr = w.grains, w.prm, w.scr
-    grid = w.grid
+    g, prm = w.grains, w.prm
     for m in range(nm):
         i = c.m[m]
         r = g.radius[i]
         reach = meet_reach(_speed(v, m), 0.0, prm)
-        rr = r + prm.r_max + reach
-        cnt = gather(x[m, 0], x[m, 1], rr, x[m, 2] - rr, x[m, 2] + rr, grid.head, grid.nxt,
-                     grid.dims, grid.sizes, scr.cand)
-        for e in range(max(cnt, 0) + 1):
-            j = scr.cand[e] if e < cnt else FLOOR
+        near, cnt = _near_bed(c, m, x, reach, w)
+        for e in range(cnt + 1):
+            j = near[e] if e < cnt else FLOOR
             if j == i or _own_support(c, m, j) or (j != FLOOR and not _static(g, j)):
                 continue
             if surface_gap(x[m], r, j, g.pos, g.radius, prm.length, prm.width) >= reach:
@@ -754,6 +783,48 @@ def _static_pairs_in_reach(c, nm, x, v, w, npairs):
             if npairs < 0:
                 return c.pa.shape[0]
     return npairs
+
+
+@jit
+def _near_bed(c, m, x, reach, w):
+    """Grains among which are all the resting or fixed grains within
+    ``reach`` [m] (surface gap) of member ``m`` at ``x[m]``, and how many:
+    ``c.nb[m]``,
+    those within a wider gap of where they were gathered, while that still
+    covers the reach (the gap to a grain changes by at most the member's
+    displacement); else gathered afresh there, within three times the
+    reach; else (more than ``NEAR_BED``) the cell grid's
+    candidates (``w.scr.cand``). Gathering once per member and step rather
+    than at every leg and pass keeps the searches' cost off large clusters."""
+    g, prm, grid, scr = w.grains, w.prm, w.grid, w.scr
+    moved = math.sqrt((x[m, 0] - c.xnb[m, 0]) ** 2 + (x[m, 1] - c.xnb[m, 1]) ** 2
+                      + (x[m, 2] - c.xnb[m, 2]) ** 2)
+    if c.nnb[m] >= 0 and moved + reach <= c.rnb[m]:
+        return c.nb[m], c.nnb[m]
+    i = c.m[m]
+    r = g.radius[i]
+    wide = 3.0 * reach
+    rr = r + prm.r_max + wide
+    cnt = max(gather(x[m, 0], x[m, 1], rr, x[m, 2] - rr, x[m, 2] + rr, grid.head, grid.nxt,
+                     grid.dims, grid.sizes, scr.cand), 0)
+    n = 0
+    for e in range(cnt):
+        j = scr.cand[e]
+        # moving grains too: the caller asks which are resting or fixed now
+        if j == i:
+            continue
+        if surface_gap(x[m], r, j, g.pos, g.radius, prm.length, prm.width) >= wide:
+            continue
+        if n >= NEAR_BED:
+            c.nnb[m] = -1
+            return scr.cand, cnt
+        c.nb[m, n] = j
+        n += 1
+    c.nnb[m] = n
+    c.rnb[m] = wide
+    for q in range(3):
+        c.xnb[m, q] = x[m, q]
+    return c.nb[m], n
 
 
 @jit
@@ -842,18 +913,78 @@ def _bed_pairs_afresh(c, nm, w):
 
 
 @jit
-def _apart_in_reach(c, nm, npairs, w):
+def _member_gap(c, a, b, x, w):
+    """Surface gap [m] of members ``a`` and ``b`` at states ``x``."""
+    _dx, _dy, _dz, dist = _member_offset(a, b, x, w.prm)
+    return dist - w.grains.radius[c.m[a]] - w.grains.radius[c.m[b]]
+
+
+@jit
+def _has_member_pair(c, a, b):
+    """Is (a, b), ``a < b``, one of the cluster's pairs of members?"""
+    for p in range(c.cnt[0]):
+        if c.pa[p] == a and c.pb[p] == b:
+            return True
+    return False
+
+
+@jit
+def _member_pairs_met(c, nm, x_start, s_start, w):
+    """Step-end mode, where the step ends: the pairs of members that were
+    beyond each other's reach where the pairs were found (:func:`_gather`)
+    but may have met since. A pair's gap shrinks by at most the sum of its
+    members' displacements, and :func:`meet_reach` allowed each member
+    ``s dt + g dt^2`` at its speed ``s`` at the step's start
+    (``x_start`` (M, 3) [m], ``s_start`` (M,) [m/s]); only a member that
+    moved farther (an impulse or an impact sped it up within the step) can
+    close a pair that is not one. Each such member is paired with every
+    other member now within the reach of their present speeds. Returns
+    whether a pair was added (after the others of members, ``c.cnt[0]``;
+    the pairs with the bed are then to be found afresh)."""
+    prm = w.prm
+    gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
+    added = False
+    for a in range(nm):
+        d2 = 0.0
+        for q in range(3):
+            d2 += (c.x0[a, q] - x_start[a, q]) ** 2
+        if d2 <= (s_start[a] * prm.dt + gmag * prm.dt * prm.dt) ** 2:
+            continue
+        for b in range(nm):
+            if b == a:
+                continue
+            lo, hi = min(a, b), max(a, b)
+            if (_member_gap(c, a, b, c.x0, w) >= meet_reach(_speed(c.v0, a), _speed(c.v0, b), prm)
+                    or _has_member_pair(c, lo, hi)):
+                continue
+            p = c.cnt[0]
+            if p >= STEP_END_MEMBER_PAIRS or p >= c.pa.shape[0]:
+                w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
+                return added
+            c.pa[p] = lo
+            c.pb[p] = hi
+            c.act[p] = True
+            c.cnt[0] = p + 1
+            added = True
+    return added
+
+
+@jit
+def _apart_in_reach(c, nm, npairs, x_start, s_start, w):
     """Step-end mode, where the step ends: every member onto its supports and
-    the pairs apart (:func:`_separate`). A resting grain the projection can
-    close on is a pair only if it was within the member's reach
-    (:func:`meet_reach`) where the pairs were found: a member moved by more
-    than half its reach has its pairs with the bed found afresh and the
-    projection done again, ``REACH_PASSES`` times at most; so has a member
-    that a locked pair pushed off its supports (:func:`_release_locked`),
-    whose supports are now grains it can be pushed into. Returns the number
-    of pairs."""
+    the pairs apart (:func:`_separate`). A grain the projection can close on
+    is a pair only if it was within the member's reach (:func:`meet_reach`)
+    where the pairs were found: a member moved by more than half its reach
+    has its pairs with the bed found afresh and the projection done again,
+    ``REACH_PASSES`` times at most; so has a member that a locked pair
+    pushed off its supports (:func:`_release_locked`), whose supports are
+    now grains it can be pushed into. Before each pass, the members that
+    moved beyond their reach take the other members they can now meet as
+    pairs (:func:`_member_pairs_met`). Returns the number of pairs."""
     prm, stats = w.prm, w.ledger.stats
     for _pass in range(REACH_PASSES):
+        if _member_pairs_met(c, nm, x_start, s_start, w):
+            npairs = _bed_pairs_afresh(c, nm, w)
         for m in range(nm):
             for q in range(3):
                 c.xt[m, q] = c.x0[m, q]
@@ -1026,6 +1157,7 @@ def _gather(root, t, w):
         for s in range(k, 2):
             c.sups[nm, s] = NONE
         c.k[nm] = k
+        c.nnb[nm] = -1
         nm += 1
         i = w.cl[NEXT, i]
     gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
@@ -1193,24 +1325,38 @@ def advance_cluster(root, t, w):
     members advanced together (module docstring), every event in time
     order, written back at the step's end (or where it was cut)."""
     prm, stats, c = w.prm, w.ledger.stats, w.clu
+    # the phases' cycles: the members with their wakes and pairs; the legs'
+    # starts (supports, forces); the paths; the collision searches; the
+    # impacts; the step's end
+    c0 = cycles()
     nm, npairs = _gather(root, t, w)
     stats[STAT_CLUSTER_STEPS] += 1
     stats[STAT_CLUSTER_MEMBERS] += nm
     stats[STAT_MOVING_STEPS] += nm
-    x_start = np.empty(nm)
+    # where each member began, and its speed there: what the pairs of
+    # members were found from (:func:`_member_pairs_met`)
+    x_start = np.empty((nm, 3))
+    s_start = np.empty(nm)
     for m in range(nm):
-        x_start[m] = c.x0[m, 0]
+        for q in range(3):
+            x_start[m, q] = c.x0[m, q]
+        s_start[m] = _speed(c.v0, m)
     clear(w.scr.pend)
     cluster_impulses(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
     h = prm.dt
     tt = t
     reselected = np.zeros(nm, dtype=np.bool_)
     ended = False
+    c1 = cycles()
+    stats[PHASE_WAKE] += c1 - c0
     for _ev in range(CLUSTER_EVENTS * nm):
         stats[STAT_CLUSTER_LEGS] += 1
         # supports that do not push where the leg starts are chosen afresh
         lmin0, m0 = _settle(c, nm, npairs, c.x0, c.v0, tt, w, w.scr.pend, True)
         npairs = c.cnt[1]
+        c0 = cycles()
+        stats[PHASE_SUPPORTS] += c0 - c1
+        c1 = c0
         if lmin0 == -np.inf:
             stats[STAT_DEGENERATE] += 1
             c.k[m0] = 1
@@ -1219,6 +1365,8 @@ def advance_cluster(root, t, w):
             reselected[m0] = True
             stats[STAT_LOSSES] += 1
             _reselect(c, m0, c.x0[m0], c.v0[m0], tt, w)
+            c1 = cycles()
+            stats[PHASE_SUPPORTS] += c1 - c0
             continue
         lmin, mloss = _path(c, nm, npairs, c.x0, c.v0, tt, h, c.x1, c.v1, w, c.imp[0])
         if lmin == -np.inf:
@@ -1241,10 +1389,16 @@ def advance_cluster(root, t, w):
             _path(c, nm, npairs, c.x0, c.v0, tt, s_pair, c.x1, c.v1, w, c.imp[0])
             s_end = s_pair
             lmin = 0.0  # (no support lost)
+        c1 = cycles()
+        stats[PHASE_INTEGRATE] += c1 - c0
         s_col, m_col, j_col = _first_collision(c, nm, npairs, s_end, w)
+        c0 = cycles()
+        stats[PHASE_COLLIDE] += c0 - c1
         if j_col != NONE and s_col <= s_end:
             _path(c, nm, npairs, c.x0, c.v0, tt, s_col, c.x1, c.v1, w, c.imp[0])
             s_end = s_col
+        c1 = cycles()
+        stats[PHASE_INTEGRATE] += c1 - c0
         add_into(w.scr.pend, c.imp[0])
         for m in range(nm):
             for q in range(3):
@@ -1254,7 +1408,11 @@ def advance_cluster(root, t, w):
         tt += s_end
         if j_col != NONE and s_col <= s_end:
             reselected[:] = False
-            if _impact(c, nm, npairs, m_col, j_col, tt, s_col == 0.0, w) == CUT:
+            cut = _impact(c, nm, npairs, m_col, j_col, tt, s_col == 0.0, w) == CUT
+            c0 = cycles()
+            stats[PHASE_IMPACT] += c0 - c1
+            c1 = c0
+            if cut:
                 stats[STAT_CLUSTER_CUTS] += 1
                 ended = True
                 break
@@ -1263,6 +1421,9 @@ def advance_cluster(root, t, w):
             reselected[:] = False
             reselected[mloss] = True
             _reselect(c, mloss, c.x0[mloss], c.v0[mloss], tt, w)
+            c0 = cycles()
+            stats[PHASE_SUPPORTS] += c0 - c1
+            c1 = c0
         if h <= 0.0:
             ended = True
             break
@@ -1272,7 +1433,7 @@ def advance_cluster(root, t, w):
     # pairs apart again, and no approach among them
     if step_end(prm):
         npairs = _bed_impacts(c, nm, npairs, tt, w)
-        npairs = _apart_in_reach(c, nm, npairs, w)
+        npairs = _apart_in_reach(c, nm, npairs, x_start, s_start, w)
     else:
         _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)
         _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
@@ -1280,6 +1441,7 @@ def advance_cluster(root, t, w):
     _write_back(c, nm, x_start, w)
     for m in range(nm):
         settle_end(c.m[m], t, c.v0[m], w)
+    stats[PHASE_SETTLE] += cycles() - c1
 
 
 @jit
@@ -1295,6 +1457,6 @@ def _write_back(c, nm, x_start, w):
         for s in range(2):
             g.sup[i, s] = c.sups[m, s] if s < c.k[m] else NONE
         g.state[i] = 1 + c.k[m]
-        wrap_and_count(i, x_start[m], g, w.prm, w.ledger.crossing)
+        wrap_and_count(i, x_start[m, 0], g, w.prm, w.ledger.crossing)
     add_into(w.ledger.impulse, w.scr.pend)
     clear(w.scr.pend)

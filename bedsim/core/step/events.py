@@ -120,7 +120,9 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_s
     """The first new contact along the leg of grain ``ctx.i`` from (x0, v0) of
     duration ``hs`` [s] ending at (x_end, v_end): a grain (resting or moving,
     but not its supports nor the ``n_skip`` grains in ``skip``, the other
-    members of its cluster) or the floor.
+    members of its cluster) or the floor (unless it is a support, or in
+    ``skip``: a cluster's member pressing on it, or one that meets it where
+    the cluster's step ends).
 
     Candidates are found along the swept chord, widened by a bound on the
     path's deviation from it, so a grain fast enough to pass a neighbour
@@ -231,7 +233,8 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_s
         if gap < -prm.tol:
             best_s = 0.0
             best_j = j
-    if not holds_value(sups, k, FLOOR) and x_end[2] - r < 0.0:
+    skip_floor = holds_value(sups, k, FLOOR) or holds_value(skip, n_skip, FLOOR)
+    if not skip_floor and x_end[2] - r < 0.0:
         if x0[2] - r < prm.tol:
             sf = 0.0 if x_hi[2] - r < -prm.tol else np.inf
         else:
