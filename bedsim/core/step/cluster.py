@@ -397,31 +397,6 @@ def _pair_normal(c, p, x, v, w):
 
 
 @jit
-def _own_response(c, p):
-    """``W_cc`` of pair ``p``: its normal acceleration under its own unit
-    force (:func:`_pair_response` first)."""
-    d = dot3(c.ana[p], c.pn[p])
-    if c.pb[p] >= 0:
-        d += dot3(c.anb[p], c.pn[p])
-    return d
-
-
-@jit
-def _locked(c, p, locked):
-    """Do its members' supports lock pair ``p``: is its ``W_cc`` below
-    ``locked`` times its free value ``1/M_a + 1/M_b``? Such a pair barely
-    moves under its own force (``W_cc = (t . n)^2 / M`` for a direction
-    ``t`` of motion), and removing its free term would take a force, and
-    give a velocity, of order ``1 / (t . n)``; its supports carry it
-    instead."""
-    a, b = c.pa[p], c.pb[p]
-    free = 1.0 / c.mn[a]
-    if b >= 0:
-        free += 1.0 / c.mn[b]
-    return _own_response(c, p) < locked * free
-
-
-@jit
 def _solve_pairs(c, npairs, use, locked):
     """Solve the complementarity problem of the pairs in ``use`` (free term
     ``c.q``, warm start and result ``c.lc``; 0 for the others, and for those
@@ -442,7 +417,17 @@ def _solve_pairs(c, npairs, use, locked):
         p = c.ix[u]
         c.qc[u] = c.q[p]
         c.lcc[u] = c.lc[p]
-        c.dg[u] = 0.0 if _locked(c, p, locked) else _own_response(c, p)
+        a, b = c.pa[p], c.pb[p]
+        d = dot3(c.ana[p], c.pn[p])
+        free = 1.0 / c.mn[a]
+        if b >= 0:
+            d += dot3(c.anb[p], c.pn[p])
+            free += 1.0 / c.mn[b]
+        # a pair the supports lock: it barely moves under its own force
+        # (W_cc = (t . n)^2 / M for a direction t of motion), and removing
+        # its free term would take a force, and give a velocity, of order
+        # 1 / (t . n); its supports carry it instead
+        c.dg[u] = d if d >= locked * free else 0.0
     solve_pgs(c.pa, c.pb, c.ana, c.anb, c.pn, c.dg, c.qc, c.ix, nu, c.lcc, c.fp, 1e-10)
     for u in range(nu):
         c.lc[c.ix[u]] = c.lcc[u]
@@ -598,11 +583,12 @@ def _project_apart(c, nm, npairs, x, v, w, imp):
         for p in range(npairs):
             gap, _vn, _d, _v2 = _pair_normal(c, p, x, v, w)
             c.use[p] = gap < gap_max and _settled_pair(c, p, prm)
+            if c.use[p]:
+                worst = max(worst, -gap)
             c.q[p] = gap
             c.lc[p] = 0.0
             if c.use[p]:
                 _pair_response(c, p)
-                worst = max(worst, -gap)
         if worst < 0.1 * prm.tol:
             return True
         _solve_pairs(c, npairs, c.use, LOCKED_POSITION)
@@ -789,13 +775,12 @@ def _static_pairs_in_reach(c, nm, x, v, w, npairs):
 def _near_bed(c, m, x, reach, w):
     """Grains among which are all the resting or fixed grains within
     ``reach`` [m] (surface gap) of member ``m`` at ``x[m]``, and how many:
-    ``c.nb[m]``,
-    those within a wider gap of where they were gathered, while that still
-    covers the reach (the gap to a grain changes by at most the member's
-    displacement); else gathered afresh there, within three times the
-    reach; else (more than ``NEAR_BED``) the cell grid's
-    candidates (``w.scr.cand``). Gathering once per member and step rather
-    than at every leg and pass keeps the searches' cost off large clusters."""
+    ``c.nb[m]``, those within a wider gap of where they were gathered, while
+    that still covers the reach (the gap to a grain changes by at most the
+    member's displacement); else gathered afresh there, within three times
+    the reach; else (more than ``NEAR_BED``) the cell grid's candidates
+    (``w.scr.cand``). Gathering once per member and step rather than at
+    every leg and pass keeps the searches' cost off large clusters."""
     g, prm, grid, scr = w.grains, w.prm, w.grid, w.scr
     moved = math.sqrt((x[m, 0] - c.xnb[m, 0]) ** 2 + (x[m, 1] - c.xnb[m, 1]) ** 2
                       + (x[m, 2] - c.xnb[m, 2]) ** 2)
