@@ -215,6 +215,28 @@ def test_step_end_cluster_on_the_floor_takes_one_step_in_a_few_legs():
     assert stats["cluster_event_cap_hits"] == before["cluster_event_cap_hits"]
 
 
+def test_step_end_member_caged_by_a_tight_ring_of_resting_grains_goes_back_and_rests():
+    # The paper bed as shipped (tau* about 0.12), seed 2, where step 1130
+    # begins (its checkpoint, 140 kB). Grain 557 rests locked in a ring of
+    # three resting grains (828, 911 and 794, whose normals nearly share a
+    # plane) with overlaps of up to 3.4e-9 m; it starts to move, a moving
+    # neighbour pushes it along the ring's axis, and without the fallback it
+    # ended the step overlapping grain 911 by 1.6e-8 m, past the guard
+    sim = paper_bed(sets=("seed=2", "collisions.moving=cluster",
+                          "collisions.cluster_events=step_end"))
+    sim.restore(dict(np.load(DATA / "paper_bed_seed2_step1129.npz")))
+    before = sim.stats_dict()
+    start = sim.pos[557].copy()
+    sim.advance(1)
+    assert sim.fault() is None
+    stats = sim.stats_dict()
+    # it went back where the step began and came to rest there
+    assert stats["jams"] > before["jams"]
+    assert sim.state[557] >= 4
+    assert np.array_equal(sim.pos[557], start)
+    assert sim.momentum_budget()["unaccounted_relative"] < 1e-9
+
+
 def test_step_end_clusters_on_the_paper_bed_at_a_higher_stage_break_no_guard_at_any_step():
     # tau* about 0.18 (the series scaled by 1.2047), seed 1: clusters of some
     # 500 grains. Earlier versions stopped here at the overlap guard at step

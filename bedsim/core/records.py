@@ -161,6 +161,7 @@ Cluster = namedtuple("Cluster", [
     "nnb",   # (M,) int64 how many (-1: none gathered in this step, or more than K)
     "xnb",   # (M, 3) float64 where each member's nb were gathered [m]
     "rnb",   # (M,) float64 the surface gap [m] within which nb holds every such grain
+    "held",  # (M,) bool: put back where its step began, held there (step_end)
 ])
 """The work arrays of the step of one cluster of touching moving grains."""
 

@@ -66,6 +66,7 @@ from bedsim.core.step.diagnostics import (
     STAT_CLUSTER_STEPS,
     STAT_DAMPED,
     STAT_DEGENERATE,
+    STAT_JAMS,
     STAT_LOSSES,
     STAT_MOVING_STEPS,
     STAT_REBOUNDS,
@@ -80,6 +81,7 @@ from bedsim.core.step.momentum import (
     N_SOURCES,
     SRC_ADDED_MASS,
     SRC_CLUSTER,
+    SRC_FALLBACK,
     SRC_IMPACT_REST,
     SRC_PROJECTION,
     SRC_ROLLING,
@@ -213,7 +215,8 @@ def make_cluster(n, prm):
                    np.zeros(m + p + 2, dtype=np.int64),
                    np.zeros((m, 3)), np.zeros((m, 3)), np.zeros(2, dtype=np.int64),
                    np.zeros((m, 3)), np.zeros((m, NEAR_BED), dtype=np.int64),
-                   np.full(m, -1, dtype=np.int64), np.zeros((m, 3)), np.zeros(m))
+                   np.full(m, -1, dtype=np.int64), np.zeros((m, 3)), np.zeros(m),
+                   np.zeros(m, dtype=np.bool_))
 
 
 @jit
@@ -351,7 +354,8 @@ def _pair_response(c, p):
 
 @jit
 def _frames(c, nm, x, w):
-    """Each member's support normals, ``1 / d`` and masses at states ``x``."""
+    """Each member's support normals, ``1 / d`` and masses at states ``x``
+    (infinite for a member held where it is)."""
     g, prm = w.grains, w.prm
     for m in range(nm):
         i = c.m[m]
@@ -361,6 +365,10 @@ def _frames(c, nm, x, w):
         c.mn[m] = normal_mass(i, g.vol, prm)
         c.mt[m] = (tangential_mass(g.vol[i], c.k[m], c.nrm[m], prm.rho_s, prm.cm_rho_f,
                                    prm.noslip) if c.k[m] > 0 else c.mn[m])
+        if c.held[m]:
+            # put back and held (:func:`_put_back_caged`): it moves no more
+            c.mn[m] = np.inf
+            c.mt[m] = np.inf
 
 
 @jit
@@ -617,8 +625,10 @@ def _release_locked(c, nm, npairs, x, v, w):
             continue
         w.ledger.stats[STAT_CLUSTER_LOCKED] += 1
         a, b = c.pa[p], c.pb[p]
-        wa = 1.0 / g.vol[c.m[a]]
-        wb = 0.0 if b < 0 else 1.0 / g.vol[c.m[b]]
+        wa = 0.0 if c.held[a] else 1.0 / g.vol[c.m[a]]
+        wb = 0.0 if b < 0 or c.held[b] else 1.0 / g.vol[c.m[b]]
+        if wa + wb == 0.0:
+            continue
         for q in range(3):
             x[a, q] -= gap * wa / (wa + wb) * c.pn[p, q]
             if b >= 0:
@@ -692,6 +702,8 @@ def cluster_impulses(c, nm, npairs, x, v, w, imp):
         for q in range(3):
             imp[SRC_CLUSTER, q] += c.fi[m, q] - c.fs[m, q]
             imp[SRC_PROJECTION, q] += c.fs[m, q]
+            if c.held[m]:
+                imp[SRC_FALLBACK, q] -= c.fi[m, q]  # it takes them without moving
             if c.k[m] > 0:
                 imp[SRC_PROJECTION, q] -= c.fi[m, q] - c.mt[m] * dv[q]
         book(imp, SRC_ADDED_MASS, -vol * prm.cm_rho_f, dv)
@@ -816,10 +828,12 @@ def _near_bed(c, m, x, reach, w):
 def _settled_pair(c, p, prm):
     """Does pair ``p`` take part in the positional and velocity problems?
     With ``step_end``, a member's contact with the bed that it did not press
-    on when the leg began waits for :func:`_bed_impacts`."""
+    on when the leg began waits for :func:`_bed_impacts`; a held member's
+    contacts with the bed are left as they were where its step began
+    (:func:`_put_back_caged`)."""
     if not step_end(prm) or p < c.cnt[0]:
         return True
-    return c.act[p] and not _own_support(c, c.pa[p], c.pj[p])
+    return c.act[p] and not c.held[c.pa[p]] and not _own_support(c, c.pa[p], c.pj[p])
 
 
 @jit
@@ -991,6 +1005,43 @@ def _apart_in_reach(c, nm, npairs, x_start, s_start, w):
 
 
 @jit
+def _put_back_caged(c, nm, npairs, x_start, w):
+    """Step-end mode, the fallback after :func:`_apart_in_reach`: a member
+    still overlapping a resting or fixed grain by more than the tolerance
+    is caged. No position near where it ended opens its contacts with the
+    bed: it was pushed into a ring of resting grains a hair too tight for
+    it (three contacts whose normals nearly share a plane and span it, so
+    that every small move opens them only at second order), and the
+    projection's pushes hand its overlap from one to the next. It goes back
+    where its step began (``x_start`` (M, 3) [m]: its place when every
+    grain visited before it in this step moved, so it overlaps nothing
+    it did not overlap then) and stops there, its momentum booked as a
+    fallback's and counted among the ``jams``; it is held there (infinite
+    mass) while the other members are moved off it (the caller separates
+    them again). At the step's end it comes to rest if its contacts hold
+    it, else it moves on from rest. Returns whether any member was put
+    back."""
+    g, prm = w.grains, w.prm
+    put = False
+    for p in range(c.cnt[0], npairs):
+        m = c.pa[p]
+        if c.held[m] or not _settled_pair(c, p, prm):
+            continue
+        gap, _vn, _d, _v2 = _pair_normal(c, p, c.x0, c.v0, w)
+        if gap >= -prm.tol:
+            continue
+        w.ledger.stats[STAT_JAMS] += 1
+        book(w.scr.pend, SRC_FALLBACK, -prm.rho_s * g.vol[c.m[m]], c.v0[m])
+        for q in range(3):
+            c.x0[m, q] = x_start[m, q]
+            c.v0[m, q] = 0.0
+        c.k[m] = 0
+        c.held[m] = True
+        put = True
+    return put
+
+
+@jit
 def _open_gap(c, npairs, x, v, w):
     """The smallest gap [m] at (x, v) among the pairs of members that did not
     press when the leg began, plus half a tolerance (``inf`` if none):
@@ -1143,6 +1194,7 @@ def _gather(root, t, w):
             c.sups[nm, s] = NONE
         c.k[nm] = k
         c.nnb[nm] = -1
+        c.held[nm] = False
         nm += 1
         i = w.cl[NEXT, i]
     gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
@@ -1419,6 +1471,8 @@ def advance_cluster(root, t, w):
     if step_end(prm):
         npairs = _bed_impacts(c, nm, npairs, tt, w)
         npairs = _apart_in_reach(c, nm, npairs, x_start, s_start, w)
+        if _put_back_caged(c, nm, npairs, x_start, w):
+            _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
     else:
         _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)
         _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
