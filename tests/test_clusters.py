@@ -237,6 +237,24 @@ def test_step_end_member_caged_by_a_tight_ring_of_resting_grains_goes_back_and_r
     assert sim.momentum_budget()["unaccounted_relative"] < 1e-9
 
 
+def test_step_end_member_pressed_on_a_member_put_back_goes_back_too():
+    # The paper bed at tau* about 0.18, seed 7, where step 1475 begins (its
+    # checkpoint). Member 403 is put back where its step began (caged by the
+    # bed), where member 852, in free flight, now stood: the projection
+    # could not move 852 off it (1.15e-7 m left, past the guard), so 852 is
+    # put back too, where it touched 403 when the step began
+    sim = paper_bed(sets=("forcing.scale=1.2047", "seed=7", "collisions.moving=cluster",
+                          "collisions.cluster_events=step_end"))
+    sim.restore(dict(np.load(DATA / "paper_bed_tau018_seed7_step1474.npz")))
+    before = sim.stats_dict()
+    start = sim.pos[[403, 852]].copy()
+    sim.advance(1)
+    assert sim.fault() is None
+    assert sim.stats_dict()["jams"] >= before["jams"] + 2
+    assert np.array_equal(sim.pos[[403, 852]], start)
+    assert sim.momentum_budget()["unaccounted_relative"] < 1e-9
+
+
 def test_step_end_clusters_on_the_paper_bed_at_a_higher_stage_break_no_guard_at_any_step():
     # tau* about 0.18 (the series scaled by 1.2047), seed 1: clusters of some
     # 500 grains. Earlier versions stopped here at the overlap guard at step

@@ -142,6 +142,10 @@ REACH_PASSES = 3
 the pairs with the bed found afresh between them, at most
 (:func:`_apart_in_reach`)."""
 
+PUT_BACK_ROUNDS = 4
+"""Rounds of caged members put back, each followed by the projection, at
+most where a cluster's step ends (:func:`_put_back_caged`)."""
+
 STEP_END_MEMBERS = 1024
 """Grains in one cluster at most with ``collisions.cluster_events:
 step_end`` (never more than the bed holds)."""
@@ -1018,27 +1022,46 @@ def _put_back_caged(c, nm, npairs, x_start, w):
     it did not overlap then) and stops there, its momentum booked as a
     fallback's and counted among the ``jams``; it is held there (infinite
     mass) while the other members are moved off it (the caller separates
-    them again). At the step's end it comes to rest if its contacts hold
+    them again). A member that the projection cannot move off a held one
+    (it is pressed between it and others) is caged the same way, at the
+    next call. At the step's end each comes to rest if its contacts hold
     it, else it moves on from rest. Returns whether any member was put
     back."""
-    g, prm = w.grains, w.prm
+    prm = w.prm
     put = False
-    for p in range(c.cnt[0], npairs):
-        m = c.pa[p]
-        if c.held[m] or not _settled_pair(c, p, prm):
+    for p in range(npairs):
+        a, b = c.pa[p], c.pb[p]
+        if b >= 0:
+            # a pair of members: caged only against a held one
+            if c.held[a] == c.held[b]:
+                continue
+            m = b if c.held[a] else a
+        else:
+            m = a
+            if c.held[m] or not _settled_pair(c, p, prm):
+                continue
+        if c.held[m]:
             continue
         gap, _vn, _d, _v2 = _pair_normal(c, p, c.x0, c.v0, w)
         if gap >= -prm.tol:
             continue
-        w.ledger.stats[STAT_JAMS] += 1
-        book(w.scr.pend, SRC_FALLBACK, -prm.rho_s * g.vol[c.m[m]], c.v0[m])
-        for q in range(3):
-            c.x0[m, q] = x_start[m, q]
-            c.v0[m, q] = 0.0
-        c.k[m] = 0
-        c.held[m] = True
+        _hold_at_start(c, m, x_start, w)
         put = True
     return put
+
+
+@jit
+def _hold_at_start(c, m, x_start, w):
+    """Member ``m`` back at ``x_start[m]`` [m], at rest and held
+    (:func:`_put_back_caged`): a jam, its momentum booked as a fallback's."""
+    g, prm = w.grains, w.prm
+    w.ledger.stats[STAT_JAMS] += 1
+    book(w.scr.pend, SRC_FALLBACK, -prm.rho_s * g.vol[c.m[m]], c.v0[m])
+    for q in range(3):
+        c.x0[m, q] = x_start[m, q]
+        c.v0[m, q] = 0.0
+    c.k[m] = 0
+    c.held[m] = True
 
 
 @jit
@@ -1471,7 +1494,9 @@ def advance_cluster(root, t, w):
     if step_end(prm):
         npairs = _bed_impacts(c, nm, npairs, tt, w)
         npairs = _apart_in_reach(c, nm, npairs, x_start, s_start, w)
-        if _put_back_caged(c, nm, npairs, x_start, w):
+        for _round in range(PUT_BACK_ROUNDS):
+            if not _put_back_caged(c, nm, npairs, x_start, w):
+                break
             _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
     else:
         _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)
