@@ -255,6 +255,33 @@ def test_step_end_member_pressed_on_a_member_put_back_goes_back_too():
     assert sim.momentum_budget()["unaccounted_relative"] < 1e-9
 
 
+def test_step_end_two_free_members_left_overlapping_both_go_back_and_rest():
+    # The paper bed as shipped (tau* about 0.12), seed 4, where step 579
+    # begins (its checkpoint). Members 499 and 1048, both slow (1.6 and 0.13
+    # mm/s) and neither put back, ended the step 1.66e-9 m into each other:
+    # the sequential pushes of the last locked release left them so, more
+    # than the tolerance (1e-9 m) though below the guard. Both go back where
+    # the step began, where they overlapped by no more than the tolerance,
+    # and come to rest there
+    sim = paper_bed(sets=("seed=4", "collisions.moving=cluster",
+                          "collisions.cluster_events=step_end"))
+    sim.restore(dict(np.load(DATA / "paper_bed_seed4_step578.npz")))
+    before = sim.stats_dict()
+    pair = [499, 1048]
+    start = sim.pos[pair].copy()
+    sim.advance(1)
+    assert sim.fault() is None
+    assert sim.stats_dict()["jams"] >= before["jams"] + 2
+    assert np.array_equal(sim.pos[pair], start)
+    assert np.all(sim.state[pair] >= 4)
+    d = sim.pos[499] - sim.pos[1048]
+    d[:2] -= np.round(d[:2] / [sim.case.domain.length, sim.case.domain.width]) * [
+        sim.case.domain.length, sim.case.domain.width]
+    gap = np.linalg.norm(d) - sim.radius[499] - sim.radius[1048]
+    assert gap >= -sim.case.collisions.tolerance
+    assert sim.momentum_budget()["unaccounted_relative"] < 1e-9
+
+
 def test_step_end_clusters_on_the_paper_bed_at_a_higher_stage_break_no_guard_at_any_step():
     # tau* about 0.18 (the series scaled by 1.2047), seed 1: clusters of some
     # 500 grains. Earlier versions stopped here at the overlap guard at step

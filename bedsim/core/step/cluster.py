@@ -1032,20 +1032,24 @@ def _put_back_caged(c, nm, npairs, x_start, w):
     for p in range(npairs):
         a, b = c.pa[p], c.pb[p]
         if b >= 0:
-            # a pair of members: caged only against a held one
-            if c.held[a] == c.held[b]:
+            if c.held[a] and c.held[b]:
                 continue
-            m = b if c.held[a] else a
-        else:
-            m = a
-            if c.held[m] or not _settled_pair(c, p, prm):
-                continue
-        if c.held[m]:
+        elif not _settled_pair(c, p, prm):
+            # a held member's bed pairs are not settled pairs either
             continue
         gap, _vn, _d, _v2 = _pair_normal(c, p, c.x0, c.v0, w)
         if gap >= -prm.tol:
             continue
-        _hold_at_start(c, m, x_start, w)
+        if b < 0 or c.held[b]:
+            _hold_at_start(c, a, x_start, w)
+        elif c.held[a]:
+            _hold_at_start(c, b, x_start, w)
+        else:
+            # two free members the sequential pushes left overlapping:
+            # both go back, where together they overlapped by no more than
+            # at the step's start
+            _hold_at_start(c, a, x_start, w)
+            _hold_at_start(c, b, x_start, w)
         put = True
     return put
 
