@@ -37,6 +37,11 @@ MACHINES = {
                   "when the forcing got its own 1 ms sample grid). The "
                   "x86-64 CI machines of the stops up to 2026-12-16 had hashes of their own, "
                   "which that change retired; such a machine adds its hash from this commit"),
+    "epyc-znver3": ("AMD EPYC family 25 model 1 (LLVM host CPU znver3) with AVX2 and FMA and no "
+                    "AVX-512, numpy 2.4.6, numba 0.68.1 (2026-12-22: the same hashes from "
+                    "ebd4d34, whose epyc-avx2 hashes CI had checked, and from 45e28b5). Its "
+                    "trajectories differ from epyc-avx2's although both report the same "
+                    "features: numba compiles for the host CPU by name"),
 }
 
 GOLDEN = {
@@ -52,11 +57,11 @@ GOLDEN = {
     # Was d36b00d792daad17 until the forcing was sampled on its own grid
     # (forcing.sample_interval, 1 ms) instead of the run's 2 ms step: another
     # realisation of the synthetic series, the same for every dt.
-    "paper_mixed": (200, {"2b82f9f4710d0acb": "epyc-avx2"}),
+    "paper_mixed": (200, {"2b82f9f4710d0acb": "epyc-avx2", "b4738e50634eb547": "epyc-znver3"}),
     # 500 steps at its 0.1 ms: 0.05 s. Was c28f427d8b81c02c and
     # 1e8a59656341dc8e until the same change; 13b1fea6661a88b1 until the
     # forcing's own grid (1 ms here, where the step is 0.1 ms).
-    "demo": (500, {"76fba7a661b98000": "epyc-avx2"}),
+    "demo": (500, {"76fba7a661b98000": "epyc-avx2", "1d7f747a5205a42d": "epyc-znver3"}),
 }
 
 
