@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from .enginekit import particles, sim_from_yaml
 
+DATA = Path(__file__).resolve().parent / "data"
 D = 0.005
 BOX = ("domain: {length: 0.2, width: 0.05}\n"
        "time: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}\n")
@@ -166,3 +168,31 @@ def test_a_move_that_would_end_deeper_in_a_neighbour_is_found():
     assert not deeper(start + 2 * tol * (towards - start), x_old=into)  # out of a deeper overlap
     assert deeper(start - np.array([0.0, 0.0, 2 * tol]))  # into the floor
     assert not deeper(start + np.array([0.0, 0.0, 1e-4]))  # away from both
+
+
+@pytest.mark.parametrize("step, grain, third", [(77, 999, 780), (978, 959, 1003)])
+def test_a_touching_contact_met_again_inside_the_leg_is_a_contact_not_a_jam(step, grain, third):
+    # docs/engine.md, "Collision search". The paper bed at tau* about 0.08
+    # (the series scaled by 0.8032), seed 1, where step `step` + 1 begins
+    # (checkpoints in tests/data). `grain` stands still on two supports,
+    # touching `third`, and its only consistent supports are the two: at
+    # step 78 it leaves `third` at first order and the arc about the
+    # supports' axis brings it back at 1.75 ms; at step 979 the flow, rising
+    # within the step, turns it into `third` within 0.05 ms. Met as an
+    # impact at the leg's start, the contact blocked it again at once on
+    # the same supports, and it jammed, as it had in the steps before;
+    # located inside the leg, it is met there and the grain comes to rest
+    from .test_momentum import paper_bed
+    sim = paper_bed(sets=("forcing.scale=0.8032", "seed=1", "collisions.moving=cluster",
+                          "collisions.cluster_events=step_end"))
+    sim.restore(dict(np.load(DATA / f"paper_bed_tau008_seed1_step{step}.npz")))
+    assert sim.state[grain] == 3 and not sim.vel[grain].any()
+    before = sim.stats_dict()
+    sim.advance(1)
+    assert sim.fault() is None
+    assert sim.stats_dict()["jams"] == before["jams"]
+    assert sim.state[grain] >= 4
+    gap = (np.linalg.norm(sim.pos[grain] - sim.pos[third])
+           - sim.radius[grain] - sim.radius[third])
+    assert abs(gap) < sim.case.collisions.tolerance
+    assert sim.momentum_budget()["unaccounted_relative"] < 1e-9

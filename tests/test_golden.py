@@ -39,7 +39,9 @@ MACHINES = {
                   "which that change retired; such a machine adds its hash from this commit"),
     "epyc-znver3": ("AMD EPYC family 25 model 1 (LLVM host CPU znver3) with AVX2 and FMA and no "
                     "AVX-512, numpy 2.4.6, numba 0.68.1 (2026-12-22: the same hashes from "
-                    "ebd4d34, whose epyc-avx2 hashes CI had checked, and from 45e28b5). Its "
+                    "ebd4d34, whose epyc-avx2 hashes CI had checked, and from 45e28b5; recorded "
+                    "again when the collision search began to meet a touching contact "
+                    "inside the leg, which retired the epyc-avx2 hashes). Its "
                     "trajectories differ from epyc-avx2's although both report the same "
                     "features: numba compiles for the host CPU by name"),
 }
@@ -57,11 +59,18 @@ GOLDEN = {
     # Was d36b00d792daad17 until the forcing was sampled on its own grid
     # (forcing.sample_interval, 1 ms) instead of the run's 2 ms step: another
     # realisation of the synthetic series, the same for every dt.
-    "paper_mixed": (200, {"2b82f9f4710d0acb": "epyc-avx2", "b4738e50634eb547": "epyc-znver3"}),
+    # Was 2b82f9f4710d0acb (epyc-avx2) and b4738e50634eb547 (epyc-znver3)
+    # until a contact a grain touches, penetrated later in a leg whose gap
+    # stayed open for a while first, was met inside the leg instead of at
+    # its start (docs/engine.md, "Collision search"); recorded again on
+    # epyc-znver3 only.
+    "paper_mixed": (200, {"9cde1f20aa9c249a": "epyc-znver3"}),
     # 500 steps at its 0.1 ms: 0.05 s. Was c28f427d8b81c02c and
     # 1e8a59656341dc8e until the same change; 13b1fea6661a88b1 until the
-    # forcing's own grid (1 ms here, where the step is 0.1 ms).
-    "demo": (500, {"76fba7a661b98000": "epyc-avx2", "1d7f747a5205a42d": "epyc-znver3"}),
+    # forcing's own grid (1 ms here, where the step is 0.1 ms);
+    # 76fba7a661b98000 (epyc-avx2) and 1d7f747a5205a42d (epyc-znver3) until
+    # the change to the collision search named above.
+    "demo": (500, {"f29d41a9c5da0e04": "epyc-znver3"}),
 }
 
 

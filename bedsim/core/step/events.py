@@ -19,6 +19,11 @@ from bedsim.core.step.integrate import hermite, path_point, settle_on_supports
 from bedsim.core.step.momentum import clear, copy_into
 from bedsim.core.step.supports import holds_value
 
+LEFT_SAMPLES = 10
+"""Times at which a touching contact penetrated later in a leg is tested
+for a gap still open (:func:`_left_contact`): ``s / 2``, ``s / 4``, ...,
+``s / 1024`` of the time ``s`` at which it was found penetrated."""
+
 TOUCHING_SLOTS = 8
 """Contacts a moving grain already touches that the collision search keeps
 apart (tested for penetration after the search)."""
@@ -50,11 +55,12 @@ def deepens_overlap(i, x_new, x_old, g, grid, prm, slack, cand):
 
 
 @jit
-def _locate_contact(r, j, x0, v0, x1, v1, hs, s_hi, g, prm, xs):
+def _locate_contact(r, j, x0, v0, x1, v1, hs, s_lo, s_hi, g, prm, xs):
     """Bisection on the leg's dense output for the first time in
-    ``[0, s_hi]`` (the gap is negative at ``s_hi``) at which the gap of a
-    grain of radius ``r`` to ``j`` falls below the contact tolerance."""
-    lo = 0.0
+    ``[s_lo, s_hi]`` (the gap is at least the tolerance at ``s_lo`` and
+    negative at ``s_hi``) at which the gap of a grain of radius ``r`` to
+    ``j`` falls below the contact tolerance."""
+    lo = s_lo
     hi = s_hi
     for _it in range(100):
         mid = 0.5 * (lo + hi)
@@ -69,6 +75,28 @@ def _locate_contact(r, j, x0, v0, x1, v1, hs, s_hi, g, prm, xs):
         if hi - lo < 1e-13 * prm.dt:
             break
     return lo
+
+
+@jit
+def _left_contact(r, j, x0, v0, x1, v1, hs, s_neg, g, prm, xs):
+    """A touching contact ``j`` that the leg's dense output penetrates beyond
+    the tolerance at ``s_neg`` [s]: the latest of the times ``s_neg / 2^n``
+    (n = 1..LEFT_SAMPLES) at which the gap was still open (not negative),
+    or -1 if none. Then the grain meets ``j`` inside the leg, a new
+    contact, not one that blocks it at the leg's start. Two causes: a
+    grain rolling on two supports nearly tangent to a third contact leaves
+    it at first order and meets it again at second order (the arc about
+    the supports' axis curves back into it); and a grain starting from
+    rest at its threshold, whose supports were consistent at the leg's
+    start, is turned into the third contact as the flow speeds up within
+    the leg."""
+    s = s_neg
+    for _n in range(LEFT_SAMPLES):
+        s *= 0.5
+        hermite(x0, v0, x1, v1, hs, s, xs)
+        if surface_gap(xs, r, j, g.pos, g.radius, prm.length, prm.width) >= 0.0:
+            return s
+    return -1.0
 
 
 @jit
@@ -183,8 +211,9 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_s
             # Touching already: a contact, not a new collision. The choice of
             # supports keeps the grain from accelerating into it; only a
             # penetration beyond the tolerance (round-off, curvature) is an
-            # impact, resolved at once. Tested after the loop, over the
-            # window that the earliest new contact leaves.
+            # impact, resolved at once, unless the gap stayed open for a
+            # while (then it meets it inside the leg). Tested after the loop,
+            # over the window that the earliest new contact leaves.
             if n_touch < touching.shape[0]:
                 touching[n_touch] = j
                 touch_uu[n_touch] = uu
@@ -211,7 +240,7 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_s
                 s_neg = uu * hs
         if s_neg < 0.0:
             continue
-        sj = _locate_contact(r, j, x0, v0, x_end, v_end, hs, s_neg, g, prm, xs)
+        sj = _locate_contact(r, j, x0, v0, x_end, v_end, hs, 0.0, s_neg, g, prm, xs)
         if sj < best_s:
             best_s = sj
             best_j = j
@@ -222,23 +251,36 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_s
     if s_hi < hs and (n_touch > 0 or x_end[2] - r < 0.0):
         hermite(x0, v0, x_end, v_end, hs, s_hi, mid)  # mid is free after the gather
         x_hi = mid
+    s_re = np.inf
+    j_re = NONE
     for p in range(n_touch):
-        if best_s == 0.0:
-            break
         j = touching[p]
+        s_neg = s_hi
         gap = surface_gap(x_hi, r, j, pos, radius, length, width)
         if gap >= -prm.tol and 0.0 < touch_uu[p] * hs < s_hi:
-            hermite(x0, v0, x_end, v_end, hs, touch_uu[p] * hs, xs)
+            s_neg = touch_uu[p] * hs
+            hermite(x0, v0, x_end, v_end, hs, s_neg, xs)
             gap = surface_gap(xs, r, j, pos, radius, length, width)
-        if gap < -prm.tol:
+        if gap >= -prm.tol:
+            continue
+        s_sep = _left_contact(r, j, x0, v0, x_end, v_end, hs, s_neg, g, prm, xs)
+        if s_sep < 0.0:
             best_s = 0.0
             best_j = j
+            break
+        sj = _locate_contact(r, j, x0, v0, x_end, v_end, hs, s_sep, s_neg, g, prm, xs)
+        if sj < s_re:
+            s_re = sj
+            j_re = j
+    if s_re < best_s:
+        best_s = s_re
+        best_j = j_re
     skip_floor = holds_value(sups, k, FLOOR) or holds_value(skip, n_skip, FLOOR)
     if not skip_floor and x_end[2] - r < 0.0:
         if x0[2] - r < prm.tol:
             sf = 0.0 if x_hi[2] - r < -prm.tol else np.inf
         else:
-            sf = _locate_contact(r, FLOOR, x0, v0, x_end, v_end, hs, hs, g, prm, xs)
+            sf = _locate_contact(r, FLOOR, x0, v0, x_end, v_end, hs, 0.0, hs, g, prm, xs)
         if sf < best_s:
             best_s = sf
             best_j = FLOOR
