@@ -18,6 +18,14 @@ def min_image_vec(d, length, width):
     return d
 
 
+def pair_gap(sim, i, j):
+    """Surface gap [m] between grains ``i`` and ``j`` of a simulation,
+    through the nearest periodic image."""
+    dom = sim.case.domain
+    sep = min_image_vec(sim.pos[i] - sim.pos[j], dom.length, dom.width)
+    return float(np.linalg.norm(sep) - sim.radius[i] - sim.radius[j])
+
+
 def touching_pairs(pos, diameter, length, width, tol):
     """All pairs (i < j) whose surfaces are closer than ``tol`` [m], with
     their gaps, found by a periodic KD-tree in x and y."""

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from .enginekit import particles, sim_from_yaml
+from .oracles import pair_gap
 from .test_momentum import paper_bed
 from .test_moving_contacts import (
     RHO_S,
@@ -274,11 +275,7 @@ def test_step_end_two_free_members_left_overlapping_both_go_back_and_rest():
     assert sim.stats_dict()["jams"] >= before["jams"] + 2
     assert np.array_equal(sim.pos[pair], start)
     assert np.all(sim.state[pair] >= 4)
-    d = sim.pos[499] - sim.pos[1048]
-    d[:2] -= np.round(d[:2] / [sim.case.domain.length, sim.case.domain.width]) * [
-        sim.case.domain.length, sim.case.domain.width]
-    gap = np.linalg.norm(d) - sim.radius[499] - sim.radius[1048]
-    assert gap >= -sim.case.collisions.tolerance
+    assert pair_gap(sim, 499, 1048) >= -sim.case.collisions.tolerance
     assert sim.momentum_budget()["unaccounted_relative"] < 1e-9
 
 

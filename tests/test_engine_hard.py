@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from .enginekit import particles, sim_from_yaml
+from .oracles import pair_gap
 
 DATA = Path(__file__).resolve().parent / "data"
 D = 0.005
@@ -192,7 +193,5 @@ def test_a_touching_contact_met_again_inside_the_leg_is_a_contact_not_a_jam(step
     assert sim.fault() is None
     assert sim.stats_dict()["jams"] == before["jams"]
     assert sim.state[grain] >= 4
-    gap = (np.linalg.norm(sim.pos[grain] - sim.pos[third])
-           - sim.radius[grain] - sim.radius[third])
-    assert abs(gap) < sim.case.collisions.tolerance
+    assert abs(pair_gap(sim, grain, third)) < sim.case.collisions.tolerance
     assert sim.momentum_budget()["unaccounted_relative"] < 1e-9

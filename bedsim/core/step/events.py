@@ -57,9 +57,12 @@ def deepens_overlap(i, x_new, x_old, g, grid, prm, slack, cand):
 @jit
 def _locate_contact(r, j, x0, v0, x1, v1, hs, s_lo, s_hi, g, prm, xs):
     """Bisection on the leg's dense output for the first time in
-    ``[s_lo, s_hi]`` (the gap is at least the tolerance at ``s_lo`` and
-    negative at ``s_hi``) at which the gap of a grain of radius ``r`` to
-    ``j`` falls below the contact tolerance."""
+    ``[s_lo, s_hi]`` (the gap is not negative at ``s_lo``: at least the
+    tolerance for a new contact from the leg's start, or open again for a
+    touching contact, :func:`_left_contact`; and negative at ``s_hi``) at
+    which the gap of a grain of radius ``r`` to ``j`` falls below the
+    contact tolerance. Returns ``s_lo`` itself only where the bracket
+    closes first."""
     lo = s_lo
     hi = s_hi
     for _it in range(100):
@@ -253,25 +256,28 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_s
         x_hi = mid
     s_re = np.inf
     j_re = NONE
-    for p in range(n_touch):
-        j = touching[p]
-        s_neg = s_hi
-        gap = surface_gap(x_hi, r, j, pos, radius, length, width)
-        if gap >= -prm.tol and 0.0 < touch_uu[p] * hs < s_hi:
-            s_neg = touch_uu[p] * hs
-            hermite(x0, v0, x_end, v_end, hs, s_neg, xs)
-            gap = surface_gap(xs, r, j, pos, radius, length, width)
-        if gap >= -prm.tol:
-            continue
-        s_sep = _left_contact(r, j, x0, v0, x_end, v_end, hs, s_neg, g, prm, xs)
-        if s_sep < 0.0:
-            best_s = 0.0
-            best_j = j
-            break
-        sj = _locate_contact(r, j, x0, v0, x_end, v_end, hs, s_sep, s_neg, g, prm, xs)
-        if sj < s_re:
-            s_re = sj
-            j_re = j
+    # none if a contact was met at the leg's start already (a touching
+    # contact beyond the slots, penetrated at the end): that one is the answer
+    if best_s > 0.0:
+        for p in range(n_touch):
+            j = touching[p]
+            s_neg = s_hi
+            gap = surface_gap(x_hi, r, j, pos, radius, length, width)
+            if gap >= -prm.tol and 0.0 < touch_uu[p] * hs < s_hi:
+                s_neg = touch_uu[p] * hs
+                hermite(x0, v0, x_end, v_end, hs, s_neg, xs)
+                gap = surface_gap(xs, r, j, pos, radius, length, width)
+            if gap >= -prm.tol:
+                continue
+            s_sep = _left_contact(r, j, x0, v0, x_end, v_end, hs, s_neg, g, prm, xs)
+            if s_sep < 0.0:
+                best_s = 0.0
+                best_j = j
+                break
+            sj = _locate_contact(r, j, x0, v0, x_end, v_end, hs, s_sep, s_neg, g, prm, xs)
+            if sj < s_re:
+                s_re = sj
+                j_re = j
     if s_re < best_s:
         best_s = s_re
         best_j = j_re
