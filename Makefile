@@ -8,6 +8,9 @@
 #               size of run files against output.compression: output_size.md)
 #   make bench-dt  speed against error of the time step (benchmarks/dt.md;
 #               8 members, 2 at a time: about 35 minutes on two cores)
+#   make bench-long  a 60 s run of the paper bed with each engine for moving
+#               contacts: does transport hold up? (benchmarks/long_run.md;
+#               about an hour on one core, resumable by engine)
 #   make sweep-scale SCALES="1.0 1.2 1.4"  one run per velocity scale factor on
 #               one bed, then analyze them together; `make -j2 sweep-scale ...`
 #               runs two at a time (CASE=... picks the case, configs/demo.yaml)
@@ -33,7 +36,7 @@ OUT    ?= out
 PAPER   = $(OUT)/paper_mixed
 FIGS   ?= docs/figures/paper_mixed
 
-.PHONY: demo test test-fast lint bench bench-compile bench-dt env clean paper-figures render-deps \
+.PHONY: demo test test-fast lint bench bench-compile bench-dt bench-long env clean paper-figures render-deps \
         sweep-scale fig8 fig13 validate-saltation
 
 $(VENV)/.installed: pyproject.toml
@@ -82,6 +85,9 @@ bench-compile: env
 
 bench-dt: env
 	$(PY) scripts/bench_dt.py --dts 1e-4,5e-4,1e-3,2e-3 --members 8 --jobs 2 --out benchmarks/dt.md
+
+bench-long: env
+	$(PY) scripts/long_run.py --duration 60 --engines cluster-step-end,binary -o benchmarks/long_run.md
 
 # The paper's pocket-angle experiment ("Hiding and pocket friction angles"):
 # the bed under the turbulent series, then still water until every grain rests.

@@ -16,7 +16,11 @@ time 0.1 s, u_bar = 0.70 m/s, tau* about 0.12):
   `bedsim run` (contact counts and the hiding sample) timed from Python;
 - the engine's event counters per moving grain-step;
 - the same for a bed three times as deep (3300 grains, same box): resting and
-  locked grains should add next to nothing.
+  locked grains should add next to nothing;
+- the engines for contacts among moving grains side by side (`--engines`):
+  the binary engine and clusters of touching moving grains, at the case's
+  dt and at 0.1 ms, on one forcing series: simulated s per wall s, cost
+  per moving grain-step, binary impacts and jams.
 
 Single thread, shared machine: numbers are medians, and the two beds are
 measured in one run so their ratio is fair. Writes a Markdown report
@@ -139,6 +143,16 @@ def main():
                     help="time steps [s], comma-separated, timed on the paper bed over the "
                          "same simulated stretches and one forcing series, sampled at the "
                          "smallest (empty: none)")
+    ap.add_argument("--engines", default=",".join(ENGINES),
+                    help="engines for contacts among moving grains timed side by side "
+                         f"(of {', '.join(ENGINES)}; empty: none)")
+    ap.add_argument("--engine-dts", default="2e-3,1e-4",
+                    help="time steps [s] of the engine table; the stretch at the smallest "
+                         "is --fine-stretch")
+    ap.add_argument("--fine-stretch", type=float, default=0.1,
+                    help="simulated seconds per repetition at the engine table's smallest dt")
+    ap.add_argument("--note", default="",
+                    help="a line on the conditions of the measurement, under the header")
     args = ap.parse_args()
     base = measure([], args.stretch, args.repeats, args.warmup)  # also warms the code cache
     deep = measure(["bed.count=3300"], args.stretch, args.repeats, args.warmup)
@@ -163,7 +177,7 @@ def main():
         f"{args.warmup} s of warm-up (compilation and the start of the transient, with the "
         "most grains moving), with the engine's cycle counters for the phases below.",
         "",
-    ]
+    ] + ([f"Conditions: {args.note}", ""] if args.note else [])
     if full is not None:
         (wall, sim_s), (wall_deep, _) = full
         whole_ratio = wall_deep / wall
@@ -262,7 +276,48 @@ def main():
         b = deep["counts"][key] / max(1, deep["counts"]["moving_grain_steps"])
         lines.append(f"| {key} | {a:.3g} | {b:.3g} |")
     lines += momentum_lines(base)
+    engines = [e for e in args.engines.split(",") if e.strip()]
+    if engines:
+        lines += engine_lines(engines, [float(d) for d in args.engine_dts.split(",")], args)
     write_report(args.out, lines)
+
+
+# the engines for contacts among moving grains (collisions.moving and its options)
+ENGINES = {
+    "binary": [],
+    "cluster-step-end": ["collisions.moving=cluster", "collisions.cluster_events=step_end"],
+}
+
+
+def engine_lines(engines, dts, args):
+    """The engine table: each engine at each dt over the same stretches,
+    the forcing sampled at the smallest dt for all of them."""
+    fine = min(dts)
+    rows = []
+    for name in engines:
+        for d in dts:
+            stretch = args.fine_stretch if d == fine and len(dts) > 1 else args.stretch
+            r = measure(ENGINES[name] + [f"time.dt={d}"], stretch, args.repeats, args.warmup,
+                        sample_dt=fine)
+            rows.append((name, d, stretch, r))
+    lines = ["", "The engines for contacts among moving grains side by side (docs/engine.md, "
+             "\"Contacts among moving grains\"; `--set` keys as listed), on the paper bed "
+             f"over the same stretches after {args.warmup} s of warm-up, the forcing sampled "
+             f"every {fine:g} s for all. Per moving grain-step: wall time of all of advance "
+             "(clusters included), binary impacts, and jams (with the event-cap hits).", "",
+             "| engine | `--set` | dt [s] | stretch [s] | simulated s / wall s | ms per step "
+             "| moving grains per step | µs per moving grain-step | binary impacts | jams |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, d, stretch, r in rows:
+        c = r["counts"]
+        n = max(1, c["moving_grain_steps"])
+        us = 1e6 * r["shares"]["moving grains (all of advance)"] * r["wall"] / n
+        sets = " ".join(ENGINES[name]) or "(defaults)"
+        lines.append(f"| {name} | {sets} | {d:g} | {stretch:g} | {r['rate']:.4f} "
+                     f"| {1e3 * r['wall'] / c['steps']:.3g} | {n / c['steps']:.1f} | {us:.3g} "
+                     f"| {c['binary_impacts'] / n:.3g} "
+                     f"| {(c['jams'] + c['event_cap_hits']) / n:.3g} |")
+    return lines
 
 
 def momentum_lines(r):

@@ -713,3 +713,24 @@ def test_the_python_api_passes_the_spin_up_and_the_fig10_grains(hand_runs, tmp_p
     assert record["options"]["fig10_grains"] == "free"
     assert record["options"]["spin_up"] == 0.2
     assert calls[-1][0] == "free grains"
+
+
+def test_drift_of_thirds_sees_a_step_and_not_noise():
+    from bedsim.analysis.summary import drift_of_thirds
+
+    rng = np.random.default_rng(3)
+    # an AR(1) series with lag-1 correlation 0.5 about a steady mean
+    x = np.empty(3000)
+    x[0] = 0.0
+    for k in range(1, len(x)):
+        x[k] = 0.5 * x[k - 1] + rng.normal()
+    first, last, noise, rho = drift_of_thirds(1.0 + 0.1 * x)
+    assert abs(rho - 0.5) < 0.05
+    assert abs(last - first) < noise
+    # the same series falling by 5 % of its mean in the last third
+    y = 1.0 + 0.1 * x
+    y[2000:] -= 0.05
+    first, last, noise, _rho = drift_of_thirds(y)
+    assert last - first < -noise
+    with pytest.raises(ValueError, match="at least 6"):
+        drift_of_thirds([1.0, 2.0, 3.0])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -18,6 +20,10 @@ grains: {distribution: lognormal, mean: 0.005, std: 0.002, max: 0.015}
 bed: {count: 260}
 time: {dt: 1.0e-4, duration: 1.0, output_interval: 0.01}
 """
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+# simulated s of the long run: a window of 57 flux bins of 0.2 s after the spin-up
+LONG_RUN = 12.0
 
 STRONG = BED + "forcing: {kind: synthetic, mean: 1.0, intensity: 0.29, integral_time: 0.05}\n"
 
@@ -209,3 +215,34 @@ def test_a_moving_grain_drops_only_the_verdicts_of_grains_it_touches():
         invalidate_around(mover, 0.0025, sim.grains, g, sim.prm, 0.0, sim.valid, cand)
         assert sim.valid[0] == expect
         assert sim.valid[1] == CACHED  # 14 mm away either way
+
+
+@pytest.mark.slow
+def test_a_long_run_under_steady_forcing_keeps_its_transport(tmp_path):
+    # docs/validation.md, "A long run". The paper bed as shipped (tau* about
+    # 0.12; its series statistically steady), with clusters of touching
+    # moving grains: the paper found that "longer time series result in
+    # reduced transport rates", as pairs of grains jammed one after another.
+    # Transport over the last third of the window after the spin-up must not
+    # be lower than over the first third beyond the noise of the bins
+    import netCDF4
+
+    from bedsim import api
+    from bedsim.analysis.summary import drift_of_thirds
+
+    case = api.load_case(CONFIGS / "paper_mixed.yaml",
+                         sets=["seed=1", "collisions.moving=cluster",
+                               "collisions.cluster_events=step_end", f"time.duration={LONG_RUN}",
+                               "flux.spin_up=0.5", "time.output_interval=0.5"])
+    api.run(case, tmp_path / "long.nc")
+    with netCDF4.Dataset(tmp_path / "long.nc") as ds:
+        t_end = ds["flux_time"][:].filled(np.nan)
+        phi = ds["phi_s"][:].filled(np.nan)
+        assert ds.getncattr("momentum_unaccounted") < 1e-9
+        jams = ds.getncattr("stat_jams") / ds.getncattr("stat_moving_grain_steps")
+    window = phi[t_end - case.flux.bin >= case.flux.spin_up - 1e-9]
+    assert len(window) >= 24 and np.isfinite(window).all()
+    assert window.mean() > 0.0
+    first, last, noise, _rho = drift_of_thirds(window)
+    assert last - first > -noise, (first, last, noise)
+    assert jams < 1e-3

@@ -317,6 +317,27 @@ def finite_median(a) -> float:
     return float(np.median(f)) if f.size else math.nan
 
 
+def drift_of_thirds(series):
+    """Has a stationary-looking series drifted? ``(first, last, noise, rho)``:
+    the means of the first and last thirds of ``series`` (for example
+    phi_s per flux bin after the spin-up) and two standard errors of their
+    difference. Each third's standard error is its variance over an
+    effective number of values ``n (1 - rho) / (1 + rho)``, ``rho`` the lag-1
+    autocorrelation of the whole series (clipped at 0): a burst of
+    transport outlasts a bin, so the bins are not independent."""
+    x = np.asarray(series, dtype=float)
+    n = len(x) // 3
+    if n < 2:
+        raise ValueError(f"drift_of_thirds needs at least 6 values, got {len(x)}")
+    first, last = x[:n], x[-n:]
+    d = x - x.mean()
+    den = float(np.dot(d, d))
+    rho = max(0.0, float(np.dot(d[:-1], d[1:])) / den) if den > 0.0 else 0.0
+    n_eff = n * (1.0 - rho) / (1.0 + rho)
+    se = math.sqrt((first.var(ddof=1) + last.var(ddof=1)) / n_eff)
+    return float(first.mean()), float(last.mean()), 2.0 * se, rho
+
+
 def binned_quartiles(x, y, width=0.5):
     """Quartiles of ``y`` in bins of ``x`` of the given width.
 
