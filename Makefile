@@ -10,7 +10,7 @@
 #               8 members, 2 at a time: about 35 minutes on two cores)
 #   make bench-long  a 60 s run of the paper bed with each engine for moving
 #               contacts: does transport hold up? (benchmarks/long_run.md;
-#               about an hour on one core, resumable by engine)
+#               over an hour per engine on one core, resumable by engine)
 #   make sweep-scale SCALES="1.0 1.2 1.4"  one run per velocity scale factor on
 #               one bed, then analyze them together; `make -j2 sweep-scale ...`
 #               runs two at a time (CASE=... picks the case, configs/demo.yaml)

@@ -219,7 +219,7 @@ def test_a_moving_grain_drops_only_the_verdicts_of_grains_it_touches():
 
 @pytest.mark.slow
 def test_a_long_run_under_steady_forcing_keeps_its_transport(tmp_path):
-    # docs/validation.md, "A long run". The paper bed as shipped (tau* about
+    # docs/validation.md, "Whole runs". The paper bed as shipped (tau* about
     # 0.12; its series statistically steady), with clusters of touching
     # moving grains: the paper found that "longer time series result in
     # reduced transport rates", as pairs of grains jammed one after another.
