@@ -50,7 +50,7 @@ from bedsim.commands.run import load_forcing as make_forcing  # noqa: E402
 from bedsim.core.jit import cycles  # noqa: E402
 from bedsim.driver.simulation import Schedule, Simulation  # noqa: E402
 from bedsim.edge.case import load_case  # noqa: E402
-from report import write_report  # noqa: E402  (scripts/report.py)
+from report import ENGINES, write_report  # noqa: E402  (scripts/report.py)
 
 
 def measure(sets, stretch, repeats, warmup, sample_dt=None):
@@ -280,13 +280,6 @@ def main():
     if engines:
         lines += engine_lines(engines, [float(d) for d in args.engine_dts.split(",")], args)
     write_report(args.out, lines)
-
-
-# the engines for contacts among moving grains (collisions.moving and its options)
-ENGINES = {
-    "binary": [],
-    "cluster-step-end": ["collisions.moving=cluster", "collisions.cluster_events=step_end"],
-}
 
 
 def engine_lines(engines, dts, args):

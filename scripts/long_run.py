@@ -35,12 +35,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bedsim.analysis.summary import drift_of_thirds  # noqa: E402
-from report import write_report  # noqa: E402  (scripts/report.py)
+from bedsim.io.netcdf import after_spin_up  # noqa: E402
+from report import ENGINES, write_report  # noqa: E402  (scripts/report.py)
 
-ENGINES = {
-    "binary": [],
-    "cluster-step-end": ["collisions.moving=cluster", "collisions.cluster_events=step_end"],
-}
+SPIN_UP = 0.5  # s
 
 
 def run_engine(name, args, work):
@@ -53,7 +51,7 @@ def run_engine(name, args, work):
         return json.loads(out.read_text())
     nc = work / f"{name}.nc"
     sets = ENGINES[name] + [f"seed={args.seed}", f"time.duration={args.duration}",
-                            "flux.spin_up=0.5", "time.output_interval=0.5"]
+                            f"flux.spin_up={SPIN_UP}", "time.output_interval=0.5"]
     cmd = [sys.executable, "-m", "bedsim", "run", str(ROOT / "configs" / "paper_mixed.yaml"),
            "-q", "-o", str(nc)]
     for s in sets:
@@ -104,7 +102,7 @@ def main():
     courses = []
     for r in rows:
         t_end, phi = np.asarray(r["t_end"]), np.asarray(r["phi_s"])
-        window = phi[t_end - r["bin"] >= 0.5 - 1e-9]
+        window = phi[after_spin_up(t_end, 0.0, SPIN_UP)]  # a fresh run starts at 0
         first, last, noise, rho = drift_of_thirds(window)
         verdict = ("lower beyond noise" if last - first < -noise else
                    "higher beyond noise" if last - first > noise else "within noise")

@@ -1,8 +1,16 @@
-"""Shared by the benchmark scripts: write a Markdown report and echo it."""
+"""Shared by the benchmark scripts: write a Markdown report and echo it, and
+the engines for contacts among moving grains they compare."""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+# the engines for contacts among moving grains: their `--set` keys
+# (collisions.moving and its options)
+ENGINES = {
+    "binary": [],
+    "cluster-step-end": ["collisions.moving=cluster", "collisions.cluster_events=step_end"],
+}
 
 
 def write_report(path, lines):

@@ -229,6 +229,7 @@ def test_a_long_run_under_steady_forcing_keeps_its_transport(tmp_path):
 
     from bedsim import api
     from bedsim.analysis.summary import drift_of_thirds
+    from bedsim.io.netcdf import after_spin_up
 
     case = api.load_case(CONFIGS / "paper_mixed.yaml",
                          sets=["seed=1", "collisions.moving=cluster",
@@ -238,9 +239,10 @@ def test_a_long_run_under_steady_forcing_keeps_its_transport(tmp_path):
     with netCDF4.Dataset(tmp_path / "long.nc") as ds:
         t_end = ds["flux_time"][:].filled(np.nan)
         phi = ds["phi_s"][:].filled(np.nan)
+        start = float(ds["time"][0])
         assert ds.getncattr("momentum_unaccounted") < 1e-9
         jams = ds.getncattr("stat_jams") / ds.getncattr("stat_moving_grain_steps")
-    window = phi[t_end - case.flux.bin >= case.flux.spin_up - 1e-9]
+    window = phi[after_spin_up(t_end, start, case.flux.spin_up)]
     assert len(window) >= 24 and np.isfinite(window).all()
     assert window.mean() > 0.0
     first, last, noise, _rho = drift_of_thirds(window)
