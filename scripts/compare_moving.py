@@ -174,13 +174,20 @@ def report(labels, results, out, extras=(), notes=""):
               "| bed, tau* | engine | binary impacts | of them at a leg's start | jams | "
               "frozen | unmoved | ledger remainder (max) | wall s per member |",
               "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    loaded = {extra: list(map(json.loads, map(Path.read_text,
+                                              sorted((results / extra).glob("*.json")))))
+              for extra in extras}
     for c in conds:
         for lab in labels:
             rs = [r for k, r in rows[lab].items() if k[0] == c and "failed" not in r]
             if rs:
                 lines.append(events_row(c, lab, rs))
+        for extra in extras:
+            rs = [r for r in loaded[extra] if r["cond"] == c and "failed" not in r]
+            if rs:
+                lines.append(events_row(c, extra, rs))
     for extra in extras:
-        rs = list(map(json.loads, map(Path.read_text, sorted((results / extra).glob("*.json")))))
+        rs = loaded[extra]
         base = a if extra.startswith(a) else b
         pairs = [(rows[base].get((r["cond"], r["seed"])), r) for r in rs if "failed" not in r]
         pairs = [p for p in pairs if p[0] is not None and "failed" not in p[0]]
@@ -189,15 +196,20 @@ def report(labels, results, out, extras=(), notes=""):
         sets = next((p[1]["sets"] for p in pairs if p[1].get("sets")), [])
         lines += ["", f"`{extra}` against `{base}`, paired by seed (extra keys: "
                   f"{', '.join(sets) or 'none'}):", "",
-                  "| bed | seeds | phi_s " + base + " | phi_s " + extra + " | refused steps per "
-                  "moving grain-step | mean grains moving |", "|---|---:|---:|---:|---:|---:|"]
+                  "| bed | seeds | phi_s " + base + " | phi_s " + extra + " | ratio (geom.) "
+                  "| refused steps per moving grain-step | met standing per moving grain-step "
+                  "| mean grains moving |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
         for c in conds:
             ps = [p for p in pairs if p[1]["cond"] == c]
             if ps:
+                ratio = gmean([p[1]["phi_s"] / p[0]["phi_s"] for p in ps if p[0]["phi_s"] > 0])
+                met = statistics.fmean(per_step(p[1], "refusals_met_standing") for p in ps)
                 lines.append(
                     f"| {c} | {len(ps)} | {statistics.fmean(p[0]['phi_s'] for p in ps):.4g} "
                     f"| {statistics.fmean(p[1]['phi_s'] for p in ps):.4g} "
+                    f"| {ratio:.3g} "
                     f"| {statistics.fmean(per_step(p[1], 'refused_steps') for p in ps):.3g} "
+                    f"| {met:.3g} "
                     f"| {statistics.fmean(p[1]['moving_mean'] for p in ps):.0f} |")
     failed = [(lab, r["cond"], r["seed"], r["failed"]) for lab in labels
               for r in rows[lab].values() if "failed" in r]

@@ -182,3 +182,49 @@ def test_a_faster_grain_catches_up_and_the_group_moves_as_one(n_small):
     assert abs(budget["sources"]["impacts_between_moving"][0]) < 1e-9 * drag
     assert budget["unaccounted_relative"] < 1e-9
     assert sim.stats_dict()["binary_impacts"] > 0
+
+
+def test_refuse_meets_a_grain_that_does_not_move_off_like_a_resting_one():
+    # the paper's rule reverts a step into a moving grain so that the grain
+    # may move off; the three grains of the cradle only fall at 1e-6 m/s2
+    # and never will: refused, the first would stand against the second
+    # with its 0.5 m/s at every step (as it did before this rule)
+    e = 0.65
+    sim, _x, _p0 = cradle(e, 1e-9, moving="refuse")
+    stats = sim.stats_dict()
+    assert stats["refusals_met_standing"] == 1
+    assert stats["refused_steps"] == 0
+    assert stats["binary_impacts"] == 0
+    # it rebounds as from a resting grain, far above the critical Stokes number
+    assert sim.vel[0, 0] == pytest.approx(-e * 0.5, rel=1e-12)
+    assert np.all(sim.vel[1:, 0] == 0.0)
+    assert sim.xu[0] < 0.05 - 0.1 * D  # on its way back
+    # the grain it met takes no impulse: the bed's impact, on the bed's books
+    budget = sim.momentum_budget()
+    m = RHO_S * math.pi / 6.0 * D**3
+    assert budget["sources"]["impacts_on_rest"][0] == pytest.approx(-(1.0 + e) * 0.5 * m,
+                                                                     rel=1e-12)
+    assert np.linalg.norm(budget["sources"]["impacts_between_moving"]) == 0.0
+    assert np.linalg.norm(budget["unaccounted"]) < 1e-12 * m * 0.5  # no drag to scale by
+
+
+def test_refuse_holds_a_faster_grain_behind_one_that_moves_off():
+    # the paper's rule: the big grain catches the small one up and is
+    # refused whenever its step would run into it; it follows at the small
+    # one's pace, with no impulse between them, and is never stuck
+    sim = rolling_group(1, 3000, moving="refuse")
+    stats = sim.stats_dict()
+    assert stats["refused_steps"] > 100
+    assert stats["binary_impacts"] == 0
+    alone_small, alone_big = balance_speed([0.005]), balance_speed([0.008])
+    p = sim.xu.copy()
+    sim.advance(1000)  # 1 s more
+    pace = sim.xu - p
+    assert pace[1] == pytest.approx(alone_small, rel=1e-3)
+    assert pace[0] == pytest.approx(pace[1], rel=0.01)  # not stuck: with it
+    assert sim.vel[0, 0] > 1.1 * alone_small  # its own speed, kept by the rule
+    gap = np.linalg.norm(sim.pos[1] - sim.pos[0]) - 0.5 * (0.008 + 0.005)
+    assert -1e-8 < gap < 2e-3 * alone_big  # within a step's move of it
+    budget = sim.momentum_budget()
+    assert np.linalg.norm(budget["sources"]["impacts_between_moving"]) == 0.0
+    assert budget["unaccounted_relative"] < 1e-9

@@ -1024,9 +1024,10 @@ def _put_back_caged(c, nm, npairs, x_start, w):
     mass) while the other members are moved off it (the caller separates
     them again). A member that the projection cannot move off a held one
     (it is pressed between it and others) is caged the same way, at the
-    next call. At the step's end each comes to rest if its contacts hold
-    it, else it moves on from rest. Returns whether any member was put
-    back."""
+    next call. So is a member left more than the tolerance into a moving
+    grain outside the cluster (:func:`_into_outside_mover`). At the step's
+    end each comes to rest if its contacts hold it, else it moves on from
+    rest. Returns whether any member was put back."""
     prm = w.prm
     put = False
     for p in range(npairs):
@@ -1051,7 +1052,42 @@ def _put_back_caged(c, nm, npairs, x_start, w):
             _hold_at_start(c, a, x_start, w)
             _hold_at_start(c, b, x_start, w)
         put = True
+    for m in range(nm):
+        if not c.held[m] and _into_outside_mover(c, nm, m, w):
+            _hold_at_start(c, m, x_start, w)
+            put = True
     return put
+
+
+@jit
+def _into_outside_mover(c, nm, m, w):
+    """Does member ``m`` at ``c.x0[m]`` overlap a moving grain outside its
+    cluster by more than the tolerance? The projections move members apart
+    from each other and from the bed only: a member squeezed between them
+    and such a grain (one its step ended against, say) can be pushed into
+    it. It is then caged like a member the bed cages
+    (:func:`_put_back_caged`)."""
+    g, prm, grid, scr = w.grains, w.prm, w.grid, w.scr
+    i = c.m[m]
+    r = g.radius[i]
+    reach = r + prm.r_max + prm.tol + w.slack
+    x = c.x0[m]
+    cnt = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, grid.head, grid.nxt,
+                 grid.dims, grid.sizes, scr.cand)
+    for e in range(max(cnt, 0)):
+        j = scr.cand[e]
+        if j == i or not _moving(g, j):
+            continue
+        if surface_gap(x, r, j, g.pos, g.radius, prm.length, prm.width) >= -prm.tol:
+            continue
+        member = False
+        for b in range(nm):
+            if c.m[b] == j:
+                member = True
+                break
+        if not member:
+            return True
+    return False
 
 
 @jit

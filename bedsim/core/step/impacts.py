@@ -7,7 +7,9 @@ removed and the grain rolls on (a rolling grain always impacts damped).
 Between moving grains: ``binary`` (momentum-conserving, the same law with the
 reduced mass on the relative approach speed; a grain that would run on into
 where the other stands waits for that grain's step, or ends its own, ``CUT``)
-or ``refuse`` (the paper's rule: the step is reverted).
+or ``refuse`` (the paper's rule: the step is reverted, so that the other
+grain may move off; a moving grain that does not move off is met like a
+resting one).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from bedsim.core.step.diagnostics import (
     STAT_DAMPED,
     STAT_REBOUNDS,
     STAT_REFUSED,
+    STAT_REFUSED_STANDING,
 )
 from bedsim.core.step.events import deepens_overlap
 from bedsim.core.step.forces import grain_force, normal_mass
@@ -251,6 +254,15 @@ def remove_approach(i, v0, n_c, w):
 
 
 @jit
+def moves_off(j, n_c, vel, speed):
+    """Whether moving grain ``j`` moves away from the grain it was met by
+    (normal ``n_c`` from ``j`` toward that grain) faster than ``speed``
+    [m/s]: only then can a step refused by the paper's rule succeed later
+    without anything else changing."""
+    return vel[j, 0] * n_c[0] + vel[j, 1] * n_c[1] + vel[j, 2] * n_c[2] < -speed
+
+
+@jit
 def impact(i, j, tt, x0, v0, sups, k, nwc, partners, n_partners, at_start, w):
     """Grain ``i``, at its contact state (x0, v0) [m, m/s] at time ``tt`` [s]
     on its ``k`` supports, has met grain ``j`` (or the floor): set it just
@@ -264,6 +276,11 @@ def impact(i, j, tt, x0, v0, sups, k, nwc, partners, n_partners, at_start, w):
     if j == FLOOR or g.state[j] >= RESTING or g.fixed[j]:
         return _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w)
     if not prm.binary:
+        if not moves_off(j, n_c, g.vel, prm.rest_speed):
+            # refused, i would try the same move into j at every step while j
+            # stands (a jammed or refused grain) or comes on: a deadlock
+            w.ledger.stats[STAT_REFUSED_STANDING] += 1
+            return _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w)
         w.ledger.stats[STAT_REFUSED] += 1
         return REFUSED, n_partners, 0
     if at_start:
