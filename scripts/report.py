@@ -8,7 +8,7 @@ from pathlib import Path
 # the engines for contacts among moving grains: their `--set` keys
 # (collisions.moving and its options)
 ENGINES = {
-    "binary": [],
+    "binary": ["collisions.moving=binary"],
     "cluster-step-end": ["collisions.moving=cluster", "collisions.cluster_events=step_end"],
 }
 

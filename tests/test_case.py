@@ -108,7 +108,8 @@ def test_minimal_uniform_defaults(tmp_path):
     assert case.gravity.tilt_deg == 0.0 and case.gravity.g == 9.81
     assert case.collisions.restitution == 0.65
     assert case.collisions.critical_stokes == 105.0
-    assert case.collisions.moving == "binary"
+    assert case.collisions.moving == "cluster"
+    assert case.collisions.cluster_events == "step_end"
     assert case.collisions.tolerance == 1.0e-9
     assert case.flux.bin == 0.2 and case.engine.direct is False
     assert (case.time.dt, case.time.duration, case.time.output_interval) == (1e-4, 5.0, 0.01)
@@ -751,13 +752,13 @@ def test_tool_options_errors_name_the_key(tmp_path, text, key, words):
 
 def test_cluster_events_only_with_clusters(tmp_path):
     path = write(tmp_path, UNIFORM)
-    case = load_case(path, ["collisions.moving=cluster"])
+    assert load_case(path).collisions.cluster_events == "step_end"  # the default
+    case = load_case(path, ["collisions.cluster_events=located"])
     assert case.collisions.cluster_events == "located"
-    case = load_case(path, ["collisions.moving=cluster", "collisions.cluster_events=step_end"])
-    assert case.collisions.cluster_events == "step_end"
-    assert load_case(path).collisions.cluster_events is None  # binary: not used
+    case = load_case(path, ["collisions.moving=binary"])
+    assert case.collisions.cluster_events is None  # binary: not used
     with pytest.raises(InputError) as info:
-        load_case(path, ["collisions.cluster_events=step_end"])
+        load_case(path, ["collisions.moving=binary", "collisions.cluster_events=step_end"])
     assert info.value.key == "collisions.cluster_events"
     assert "collisions.moving" in str(info.value)
     assert len(str(info.value).splitlines()) <= 3

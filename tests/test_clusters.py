@@ -39,10 +39,11 @@ FALLBACKS = ("jams", "event_cap_hits", "cluster_event_cap_hits", "cluster_pairs_
 # a cluster's step ends"). The flow mapping of the helpers' ``moving`` key
 # takes the second key too.
 STEP_END = "cluster, cluster_events: step_end"
+LOCATED = "cluster, cluster_events: located"
 
 
 @pytest.mark.parametrize("e", [1.0, 0.65])
-@pytest.mark.parametrize("moving, exact_to", [("cluster", 1e-12), (STEP_END, 1e-9)],
+@pytest.mark.parametrize("moving, exact_to", [(LOCATED, 1e-12), (STEP_END, 1e-9)],
                          ids=["located", "step_end"])
 def test_newtons_cradle_with_clusters_conserves_momentum(e, moving, exact_to):
     # gaps of 0.3 D, the first at 0.5 m/s, every collision with its restitution
@@ -75,7 +76,7 @@ def test_newtons_cradle_with_clusters_conserves_momentum(e, moving, exact_to):
 
 
 @pytest.mark.parametrize("n_small", [1, 3])
-@pytest.mark.parametrize("moving", ["cluster", STEP_END], ids=["located", "step_end"])
+@pytest.mark.parametrize("moving", [LOCATED, STEP_END], ids=["located", "step_end"])
 def test_a_group_of_touching_grains_moves_as_one_body(n_small, moving):
     sim = rolling_group(n_small, 6000, moving=moving)
     group = balance_speed([0.008] + [0.005] * n_small)
@@ -97,15 +98,16 @@ def test_a_group_of_touching_grains_moves_as_one_body(n_small, moving):
     assert abs(budget["sources"]["contacts_between_moving"][0]) < 1e-12 * drag
     assert budget["unaccounted_relative"] < 1e-9
     # located: the line stays in touch within the cluster gap, g dt^2 / 2
-    for k in range(n_small if moving == "cluster" else 0):
+    for k in range(n_small if moving == LOCATED else 0):
         gap = (np.linalg.norm(sim.pos[k + 1] - sim.pos[k]) - 0.5 * (sim.radius[k] * 2
                + sim.radius[k + 1] * 2))
         assert -1e-8 < gap < 0.5 * 9.81 * 1e-6 + 1e-8
 
 
 def test_the_ledger_closes_with_clusters_on_the_paper_bed():
-    clean = paper_bed(sets=("collisions.moving=cluster",))
-    sunk = paper_bed(sets=("collisions.moving=cluster",), planted_sink=1e-3)
+    located = ("collisions.moving=cluster", "collisions.cluster_events=located")
+    clean = paper_bed(sets=located)
+    sunk = paper_bed(sets=located, planted_sink=1e-3)
     clean.advance(100)  # 0.2 s at 2 ms
     sunk.advance(100)
     ok, bad = clean.momentum_budget(), sunk.momentum_budget()
@@ -119,7 +121,7 @@ def test_the_ledger_closes_with_clusters_on_the_paper_bed():
     assert bad["unaccounted_relative"] > 1e3 * ok["unaccounted_relative"]
 
 
-def heap(moving="cluster"):
+def heap(moving=LOCATED):
     """A heap of 13 grains of 5 mm dropped in still water onto a fixed square
     layer of 5 mm grains (periodic, 6 x 5 of them): nine in the pockets of
     the layer, 1 mm above them, and four in the pockets of those nine, 3 mm
@@ -139,7 +141,7 @@ def heap(moving="cluster"):
                          "forcing: {kind: constant, mean: 0.0}\n" + particles(*rows))
 
 
-@pytest.mark.parametrize("moving", ["cluster", STEP_END], ids=["located", "step_end"])
+@pytest.mark.parametrize("moving", [LOCATED, STEP_END], ids=["located", "step_end"])
 def test_a_heap_of_moving_grains_comes_to_rest_without_fallbacks(moving):
     sim = heap(moving)
     sim.advance(1000)  # 1 s

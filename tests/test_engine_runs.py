@@ -39,19 +39,21 @@ def test_ambiguous_support_choices_and_jams_die_out_in_still_water():
     # docs/engine.md, "Constrained motion": near a climbing threshold no support set
     # may be consistent
     # (M_t != M_n); the tie-break must not chatter indefinitely. Under strong
-    # forcing such choices and the jams they lead to are frequent; once the
+    # forcing such choices and the jams they lead to are frequent with the
+    # binary engine for moving contacts (clusters have few jams); once the
     # flow stops, every grain must come to rest and both must stop.
     from bedsim.core.forcing import make_forcing
     from bedsim.core.records import Grains
     from bedsim.driver.simulation import Simulation
     from bedsim.edge.case import case_from_text
 
-    sim = sim_from_case_text(STRONG)
+    binary = ["collisions.moving=binary"]
+    sim = sim_from_case_text(STRONG, sets=binary)
     sim.advance(2000)
     assert (sim.state <= 3).sum() >= 50
     case = case_from_text(STRONG.replace(
         "forcing: {kind: synthetic, mean: 1.0, intensity: 0.29, integral_time: 0.05}",
-        "forcing: {kind: constant, mean: 0.0}"))
+        "forcing: {kind: constant, mean: 0.0}"), sets=binary)
     still = Simulation(case, Grains(sim.pos, sim.vel, 2 * sim.radius, sim.fixed),
                        make_forcing(case), sim.d50)
     still.classify()
@@ -141,11 +143,11 @@ OPTIONS = ("forcing.profile=log", "physics.lift=true", "collisions.law=measured"
 @pytest.mark.slow
 @pytest.mark.parametrize("buried, options", [("sheltered", ()), ("exposed", ()),
                                              ("sheltered", OPTIONS),
-                                             ("sheltered", ("collisions.moving=cluster",)),
+                                             ("sheltered", ("collisions.moving=binary",)),
                                              ("sheltered", ("collisions.moving=cluster",
-                                                            "collisions.cluster_events=step_end"))],
-                         ids=["sheltered", "exposed", "sheltered-options", "sheltered-clusters",
-                              "sheltered-step-end-clusters"])
+                                                            "collisions.cluster_events=located"))],
+                         ids=["sheltered", "exposed", "sheltered-options", "sheltered-binary",
+                              "sheltered-located-clusters"])
 def test_direct_and_shortcut_engines_agree(buried, options):
     runs = []
     for direct in ("false", "true"):

@@ -44,6 +44,12 @@ MACHINES = {
                     "inside the leg, which retired the epyc-avx2 hashes). Its "
                     "trajectories differ from epyc-avx2's although both report the same "
                     "features: numba compiles for the host CPU by name"),
+    "epyc-znver5": ("AMD EPYC family 26 model 2 (LLVM host CPU znver5) with AVX2, FMA and "
+                    "AVX-512, numpy 2.4.6, numba 0.68.1 (2026-12-24: commit 1f16d58, whose "
+                    "epyc-znver3 hashes CI had checked, gives b33376eee0c45696 for the demo "
+                    "and 4ca18a0ceaa2c8b4 for the paper bed here, and so does the binary "
+                    "engine after it; recorded when clusters became the default engine for "
+                    "moving contacts, which retired the epyc-znver3 hashes)"),
 }
 
 GOLDEN = {
@@ -64,13 +70,18 @@ GOLDEN = {
     # stayed open for a while first, was met inside the leg instead of at
     # its start (docs/engine.md, "Collision search"); recorded again on
     # epyc-znver3 only.
-    "paper_mixed": (200, {"9cde1f20aa9c249a": "epyc-znver3"}),
+    # Was 9cde1f20aa9c249a (epyc-znver3) until clusters of touching moving
+    # grains, their events met where the step ends, became the default
+    # (collisions.moving: cluster, cluster_events: step_end) instead of
+    # binary impacts; recorded on epyc-znver5 only (the machine of that change).
+    "paper_mixed": (200, {"9daa09c5bbd70c09": "epyc-znver5"}),
     # 500 steps at its 0.1 ms: 0.05 s. Was c28f427d8b81c02c and
     # 1e8a59656341dc8e until the same change; 13b1fea6661a88b1 until the
     # forcing's own grid (1 ms here, where the step is 0.1 ms);
     # 76fba7a661b98000 (epyc-avx2) and 1d7f747a5205a42d (epyc-znver3) until
     # the change to the collision search named above.
-    "demo": (500, {"f29d41a9c5da0e04": "epyc-znver3"}),
+    # f29d41a9c5da0e04 (epyc-znver3) until clusters became the default.
+    "demo": (500, {"353c5c8f21bc40e4": "epyc-znver5"}),
 }
 
 

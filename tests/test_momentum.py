@@ -34,8 +34,10 @@ def paper_bed(sets=(), planted_sink=0.0):
 
 
 def test_the_ledger_closes_on_the_paper_bed_and_reports_a_planted_sink():
-    clean = paper_bed()
-    sunk = paper_bed(planted_sink=1e-3)
+    # the sink is planted at binary impacts: the engine that has thousands
+    binary = ("collisions.moving=binary",)
+    clean = paper_bed(binary)
+    sunk = paper_bed(binary, planted_sink=1e-3)
     clean.advance(200)  # 0.4 s at 2 ms
     sunk.advance(200)
     ok, bad = clean.momentum_budget(), sunk.momentum_budget()
@@ -68,6 +70,7 @@ def test_a_binary_impact_books_one_impulse_on_both_grains():
                         "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
                         "physics: {drag: false, buoyancy: false, added_mass: false}\n"
                         "gravity: {g: 1.0e-6}\n"
+                        "collisions: {moving: binary}\n"
                         + particles(dict(x=0.1, y=0.025, z=0.02, diameter=D, vx=-0.2),
                                     dict(x=0.1 - 1.2 * D, y=0.025, z=0.02, diameter=D,
                                          vx=0.5)))

@@ -322,14 +322,15 @@ SCHEMA: tuple[Key, ...] = (
     Key("collisions.friction", "float", 0.0, "-",
         "Coulomb friction coefficient of the tangential impulse when a grain in free flight "
         "hits the bed, capped where the contact point would stop slipping (0: none).", ge=0),
-    Key("collisions.moving", "choice", "binary", "-",
-        "Collisions among moving grains: `binary`, `cluster` (touching moving grains "
-        "stepped together, docs/engine.md) or `refuse` (the paper's rule).",
+    Key("collisions.moving", "choice", "cluster", "-",
+        "Collisions among moving grains: `cluster` (touching moving grains stepped "
+        "together, docs/engine.md), `binary` (one impact at a time, the engine before "
+        "clusters) or `refuse` (the paper's rule).",
         choices=("binary", "cluster", "refuse")),
-    Key("collisions.cluster_events", "choice", "located", "-",
-        "Events inside a cluster's step: `located` (in time order, the step cut into legs) "
-        "or `step_end` (one leg over the step; contacts it made met where it ends, "
-        "docs/engine.md).", choices=("located", "step_end"),
+    Key("collisions.cluster_events", "choice", "step_end", "-",
+        "Events inside a cluster's step: `step_end` (one leg over the step; contacts it "
+        "made met where it ends, docs/engine.md) or `located` (in time order, the step "
+        "cut into legs).", choices=("located", "step_end"),
         when=("collisions.moving", ("cluster",))),
     Key("collisions.tolerance", "float", 1.0e-9, "m",
         "Contact tolerance; must be < 1e-3 x the smallest grain diameter.", gt=0),
