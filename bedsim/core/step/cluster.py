@@ -1053,14 +1053,14 @@ def _put_back_caged(c, nm, npairs, x_start, w):
             _hold_at_start(c, b, x_start, w)
         put = True
     for m in range(nm):
-        if not c.held[m] and _into_outside_mover(c, nm, m, w):
+        if not c.held[m] and _into_outside_mover(c, m, w):
             _hold_at_start(c, m, x_start, w)
             put = True
     return put
 
 
 @jit
-def _into_outside_mover(c, nm, m, w):
+def _into_outside_mover(c, m, w):
     """Does member ``m`` at ``c.x0[m]`` overlap a moving grain outside its
     cluster by more than the tolerance? The projections move members apart
     from each other and from the bed only: a member squeezed between them
@@ -1078,14 +1078,9 @@ def _into_outside_mover(c, nm, m, w):
         j = scr.cand[e]
         if j == i or not _moving(g, j):
             continue
-        if surface_gap(x, r, j, g.pos, g.radius, prm.length, prm.width) >= -prm.tol:
-            continue
-        member = False
-        for b in range(nm):
-            if c.m[b] == j:
-                member = True
-                break
-        if not member:
+        if w.cl[ROOT, j] == w.cl[ROOT, i]:
+            continue  # a member: the projections keep members apart
+        if surface_gap(x, r, j, g.pos, g.radius, prm.length, prm.width) < -prm.tol:
             return True
     return False
 
