@@ -49,7 +49,9 @@ MACHINES = {
                     "epyc-znver3 hashes CI had checked, gives b33376eee0c45696 for the demo "
                     "and 4ca18a0ceaa2c8b4 for the paper bed here, and so does the binary "
                     "engine after it; recorded when clusters became the default engine for "
-                    "moving contacts, which retired the epyc-znver3 hashes)"),
+                    "moving contacts, which retired the epyc-znver3 hashes; recorded again "
+                    "when slow cluster members came to rest on the contacts their cluster "
+                    "holds at a gap)"),
 }
 
 GOLDEN = {
@@ -74,14 +76,18 @@ GOLDEN = {
     # grains, their events met where the step ends, became the default
     # (collisions.moving: cluster, cluster_events: step_end) instead of
     # binary impacts; recorded on epyc-znver5 only (the machine of that change).
-    "paper_mixed": (200, {"9daa09c5bbd70c09": "epyc-znver5"}),
+    # Was 9daa09c5bbd70c09 (epyc-znver5) until a slow cluster member held at
+    # a gap by its cluster came to rest on the grains it is held on
+    # (docs/engine.md, "Clusters of touching moving grains", coming to rest).
+    "paper_mixed": (200, {"ec2a9a0efb8d5957": "epyc-znver5"}),
     # 500 steps at its 0.1 ms: 0.05 s. Was c28f427d8b81c02c and
     # 1e8a59656341dc8e until the same change; 13b1fea6661a88b1 until the
     # forcing's own grid (1 ms here, where the step is 0.1 ms);
     # 76fba7a661b98000 (epyc-avx2) and 1d7f747a5205a42d (epyc-znver3) until
     # the change to the collision search named above.
-    # f29d41a9c5da0e04 (epyc-znver3) until clusters became the default.
-    "demo": (500, {"353c5c8f21bc40e4": "epyc-znver5"}),
+    # f29d41a9c5da0e04 (epyc-znver3) until clusters became the default;
+    # 353c5c8f21bc40e4 (epyc-znver5) until members rested on held contacts.
+    "demo": (500, {"e16f15fe4f944618": "epyc-znver5"}),
 }
 
 

@@ -1538,8 +1538,9 @@ def advance_cluster(root, t, w):
         _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
     cluster_impulses(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
     _write_back(c, nm, x_start, w)
+    held = cluster_gap(prm)
     for m in range(nm):
-        settle_end(c.m[m], t, c.v0[m], w)
+        settle_end(c.m[m], t, c.v0[m], w, held)
     stats[PHASE_SETTLE] += cycles() - c1
 
 

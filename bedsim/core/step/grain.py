@@ -34,6 +34,7 @@ from bedsim.core.step.diagnostics import (
     STAT_EVENT_CAP,
     STAT_JAMS,
     STAT_LOSSES,
+    STAT_REST_ON_HELD,
     STAT_WAITS,
 )
 from bedsim.core.step.events import deepens_overlap, earliest_collision, exact_contact, locate_loss
@@ -42,7 +43,7 @@ from bedsim.core.step.impacts import CUT, JAMMED, MAX_PARTNERS, REBOUND, REFUSED
 from bedsim.core.step.integrate import onto_supports, rk4, settle_on_supports
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE, invalidate_around, invalidate_wake
 from bedsim.core.step.momentum import SRC_FALLBACK, SRC_REST, add_into, book, clear
-from bedsim.core.step.rest import come_to_rest, try_rest
+from bedsim.core.step.rest import close_gaps, come_to_rest, load_is_balanced, try_rest
 from bedsim.core.step.supports import holds_value, resting_contacts, select_supports
 
 MAX_EVENTS = 12
@@ -193,14 +194,17 @@ def finish_step(i, t, x_start, x0, v0, sups, k, w):
 
 
 @jit
-def settle_end(i, t, v0, w):
+def settle_end(i, t, v0, w, held=0.0):
     """Moving grain ``i``, written back at the end of the step that began at
     ``t`` [s] with velocity ``v0``: at rest if slow and held, and the cached
-    verdicts around it dropped."""
+    verdicts around it dropped. A cluster member passes the gap ``held``
+    [m] at which its pairs are held (:func:`rest_on_held`)."""
     g, prm = w.grains, w.prm
     vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
-    if vmag < prm.rest_speed and try_rest(i, t + prm.dt, g, w.verdicts, w.grid, w.flow, prm,
-                                          w.slack, w.scr, w.ledger.stats):
+    if vmag < prm.rest_speed and (
+            try_rest(i, t + prm.dt, g, w.verdicts, w.grid, w.flow, prm, w.slack, w.scr,
+                     w.ledger.stats)
+            or (held > 0.0 and rest_on_held(i, t + prm.dt, held, w))):
         book(w.ledger.impulse, SRC_REST, -prm.rho_s * g.vol[i], v0)
         return
     if vmag < prm.rest_speed:
@@ -208,6 +212,49 @@ def settle_end(i, t, v0, w):
         invalidate_around(g.pos[i], g.radius[i], g, w.grid, prm, w.slack, w.verdicts.valid,
                           w.scr.cand)
     invalidate_wake(i, g, w.grid, w.flow.zeta, prm, w.slack, w.verdicts, w.scr.cand)
+
+
+@jit
+def rest_on_held(i, t, held, w):
+    """Slow cluster member ``i`` comes to rest on the grains it is held on.
+    A cluster holds a pair that presses at a surface gap below ``held`` [m]
+    (the cluster gap) at that gap, so a member can be carried by contacts
+    that :func:`try_rest`, within a few tolerances, does not see, and stand
+    still in the moving state for good. If its contacts within ``held``
+    (slow grains included) balance its load at zero velocity at time ``t``
+    [s], it is moved onto those that bear it (:func:`close_gaps`), and rests
+    there if the move deepens no overlap, stays in the box, and its contacts
+    there hold it (else it stays where it was). Returns whether it rests."""
+    g, prm, scr = w.grains, w.prm, w.scr
+    r = g.radius[i]
+    kt = resting_contacts(i, g.pos[i], r, g, w.grid, prm, w.slack, scr, True, held / prm.tol)
+    if kt <= 0:
+        return False
+    nwc = 0
+    if prm.drag_on and prm.wake_on:
+        nwc = wake_list(i, g.pos[i], r, w.slack, g, w.grid, prm, scr)
+    force = np.empty(3)
+    lam = np.empty(scr.idx.shape[0])
+    grain_force(i, g.pos[i], np.zeros(3), t, nwc, g, w.flow, prm, scr, force)
+    if not load_is_balanced(force, scr.nrm, kt, lam):
+        return False
+    x = g.pos[i].copy()
+    if not close_gaps(x, r, scr.idx, lam, kt, held, g, prm):
+        return False
+    if not (0.0 <= x[0] < prm.length and 0.0 <= x[1] < prm.width):
+        return False  # (never wrapped here: a move across the box's edge is left alone)
+    if deepens_overlap(i, x, g.pos[i], g, w.grid, prm, w.slack, scr.cand):
+        return False
+    x_old = g.pos[i].copy()
+    for q in range(3):
+        g.pos[i, q] = x[q]
+    if try_rest(i, t, g, w.verdicts, w.grid, w.flow, prm, w.slack, scr, w.ledger.stats):
+        g.xu[i] += x[0] - x_old[0]
+        w.ledger.stats[STAT_REST_ON_HELD] += 1
+        return True
+    for q in range(3):
+        g.pos[i, q] = x_old[q]
+    return False
 
 
 @jit

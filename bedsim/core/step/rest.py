@@ -17,6 +17,7 @@ import numpy as np
 from bedsim.core.contacts import CONE_TOL, is_locked, nnls
 from bedsim.core.geometry import separation
 from bedsim.core.jit import jit
+from bedsim.core.motion import support_normal
 from bedsim.core.state import CACHED, FLOOR, LOCKED, NONE, RESTING, STALE, UNCACHED, WAKE
 from bedsim.core.step.diagnostics import (
     STAT_AMBIGUOUS,
@@ -42,6 +43,39 @@ def load_is_balanced(force, nrm, k, lam):
     for q in range(3):
         b[q] = -force[q] / f
     return nnls(nrm, k, b, lam) < CONE_TOL
+
+
+CLOSE_SWEEPS = 40
+"""Sweeps of :func:`close_gaps` at most."""
+
+
+@jit
+def close_gaps(x, r, idx, lam, k, most, g, prm):
+    """Move a grain of radius ``r`` [m] at ``x`` (3,) [m], in place, onto
+    those of its ``k`` contacts ``idx`` whose normal force ``lam`` is
+    positive, closing their surface gaps to the contact tolerance, and out
+    of any of the others it would enter: sweeps of projections onto each
+    bearing contact's surface in turn (each the shortest move that closes
+    that gap), and onto the surface of each other contact it overlaps,
+    which converge to a position that touches the first and enters none of
+    the others. Returns False if they did not converge, or the move would
+    exceed ``most`` [m]."""
+    x0, x1, x2 = x[0], x[1], x[2]
+    nrm = np.empty((1, 3))
+    for _sweep in range(CLOSE_SWEEPS):
+        worst = 0.0
+        for s in range(k):
+            gap, _dinv = support_normal(x, r, idx[s], g.pos, g.radius, prm.length, prm.width,
+                                        nrm, 0)
+            if lam[s] <= 0.0:
+                gap = min(gap, 0.0)
+            worst = max(worst, abs(gap))
+            for q in range(3):
+                x[q] -= gap * nrm[0, q]
+        if worst < prm.tol:
+            moved = math.sqrt((x[0] - x0) ** 2 + (x[1] - x1) ** 2 + (x[2] - x2) ** 2)
+            return moved <= most
+    return False
 
 
 @jit
