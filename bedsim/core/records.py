@@ -106,6 +106,9 @@ Scratch = namedtuple("Scratch", [
              # booked into the ledger when the step is written back
     "fault",  # (2,) int64 a buffer that overflowed (OVERFLOW_* of step.buffers, 0 none)
               # and the grain whose search it was
+    "rest",  # (3, 3) float64 coming to rest: the load at zero velocity [N], a trial
+             # position [m], a contact normal
+    "lam",   # (K,) float64 [N] the contacts' normal forces of the resting verdict
 ])
 """Buffers one grain's work needs, reused from grain to grain."""
 

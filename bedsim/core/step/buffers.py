@@ -41,7 +41,7 @@ def make_scratch(ns, n, cap):
                    np.empty(cap), np.empty(ns), np.empty(ns, dtype=np.int64),
                    np.empty(ns), np.empty((12, 3)),
                    np.zeros((2, N_SOURCES, 3)), np.zeros((N_SOURCES, 3)),
-                   np.zeros(2, dtype=np.int64))
+                   np.zeros(2, dtype=np.int64), np.empty((3, 3)), np.empty(cap))
 
 
 @jit

@@ -320,7 +320,7 @@ def in_cluster(i, w):
 @jit
 def _member_scratch(c, m, scr):
     return Scratch(scr.cand, c.wc[m], scr.idx, scr.nrm, scr.dinv, scr.fac, scr.mk, scr.rt,
-                   scr.work, scr.imp, scr.pend, scr.fault)
+                   scr.work, scr.imp, scr.pend, scr.fault, scr.rest, scr.lam)
 
 
 @jit

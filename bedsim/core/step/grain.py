@@ -43,7 +43,14 @@ from bedsim.core.step.impacts import CUT, JAMMED, MAX_PARTNERS, REBOUND, REFUSED
 from bedsim.core.step.integrate import onto_supports, rk4, settle_on_supports
 from bedsim.core.step.invalidate import TOUCH_TOL_SCALE, invalidate_around, invalidate_wake
 from bedsim.core.step.momentum import SRC_FALLBACK, SRC_REST, add_into, book, clear
-from bedsim.core.step.rest import close_gaps, come_to_rest, load_is_balanced, try_rest
+from bedsim.core.step.rest import (
+    balanced_contacts,
+    close_gaps,
+    come_to_rest,
+    rest_load,
+    rests_under,
+    try_rest,
+)
 from bedsim.core.step.supports import holds_value, resting_contacts, select_supports
 
 MAX_EVENTS = 12
@@ -201,10 +208,7 @@ def settle_end(i, t, v0, w, held=0.0):
     [m] at which its pairs are held (:func:`rest_on_held`)."""
     g, prm = w.grains, w.prm
     vmag = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
-    if vmag < prm.rest_speed and (
-            try_rest(i, t + prm.dt, g, w.verdicts, w.grid, w.flow, prm, w.slack, w.scr,
-                     w.ledger.stats)
-            or (held > 0.0 and rest_on_held(i, t + prm.dt, held, w))):
+    if vmag < prm.rest_speed and rest_slow(i, t + prm.dt, held, w):
         book(w.ledger.impulse, SRC_REST, -prm.rho_s * g.vol[i], v0)
         return
     if vmag < prm.rest_speed:
@@ -215,45 +219,53 @@ def settle_end(i, t, v0, w, held=0.0):
 
 
 @jit
-def rest_on_held(i, t, held, w):
-    """Slow cluster member ``i`` comes to rest on the grains it is held on.
-    A cluster holds a pair that presses at a surface gap below ``held`` [m]
-    (the cluster gap) at that gap, so a member can be carried by contacts
-    that :func:`try_rest`, within a few tolerances, does not see, and stand
-    still in the moving state for good. If its contacts within ``held``
-    (slow grains included) balance its load at zero velocity at time ``t``
-    [s], it is moved onto those that bear it (:func:`close_gaps`), and rests
-    there if the move deepens no overlap, stays in the box, and its contacts
-    there hold it (else it stays where it was). Returns whether it rests."""
+def rest_slow(i, t, held, w):
+    """Slow moving grain ``i`` comes to rest at time ``t`` [s] where it is if
+    its contacts hold it (:func:`bedsim.core.step.rest.rests_under`), else,
+    a cluster member (``held`` > 0), on the grains it is held on
+    (:func:`rest_on_held`). Its load is computed once for both. Returns
+    whether it rests."""
+    g, scr = w.grains, w.scr
+    rest_load(i, t, g, w.grid, w.flow, w.prm, w.slack, scr, scr.rest[0])
+    if rests_under(i, scr.rest[0], g, w.verdicts, w.grid, w.flow, w.prm, w.slack, scr,
+                   w.ledger.stats):
+        return True
+    return held > 0.0 and rest_on_held(i, t, held, scr.rest[0], w)
+
+
+@jit
+def rest_on_held(i, t, held, force, w):
+    """Slow cluster member ``i``, under load ``force`` [N] where it is, comes
+    to rest on the grains it is held on. A cluster holds a pair that presses
+    at a surface gap below ``held`` [m] (the cluster gap) at that gap, so a
+    member can be carried by contacts that :func:`rests_under`, within a few
+    tolerances, does not see, and stand still in the moving state for good.
+    If its contacts within ``held`` (slow grains included) balance its load
+    at zero velocity, it is moved onto those that bear it
+    (:func:`close_gaps`), and rests there at time ``t`` [s] if the move
+    deepens no overlap, stays in the box, and its contacts there hold it
+    (else it stays where it was). Returns whether it rests."""
     g, prm, scr = w.grains, w.prm, w.scr
-    r = g.radius[i]
-    kt = resting_contacts(i, g.pos[i], r, g, w.grid, prm, w.slack, scr, True, held / prm.tol)
-    if kt <= 0:
+    kt = balanced_contacts(i, held / prm.tol, force, g, w.grid, prm, w.slack, scr)
+    if kt == 0:
         return False
-    nwc = 0
-    if prm.drag_on and prm.wake_on:
-        nwc = wake_list(i, g.pos[i], r, w.slack, g, w.grid, prm, scr)
-    force = np.empty(3)
-    lam = np.empty(scr.idx.shape[0])
-    grain_force(i, g.pos[i], np.zeros(3), t, nwc, g, w.flow, prm, scr, force)
-    if not load_is_balanced(force, scr.nrm, kt, lam):
-        return False
-    x = g.pos[i].copy()
-    if not close_gaps(x, r, scr.idx, lam, kt, held, g, prm):
+    x = scr.rest[1]
+    for q in range(3):
+        x[q] = g.pos[i, q]
+    if not close_gaps(x, g.radius[i], scr.idx, scr.lam, kt, held, g, prm, scr.rest[2:]):
         return False
     if not (0.0 <= x[0] < prm.length and 0.0 <= x[1] < prm.width):
         return False  # (never wrapped here: a move across the box's edge is left alone)
     if deepens_overlap(i, x, g.pos[i], g, w.grid, prm, w.slack, scr.cand):
         return False
-    x_old = g.pos[i].copy()
-    for q in range(3):
-        g.pos[i, q] = x[q]
+    for q in range(3):  # the grain to the trial position, x to where it was
+        x[q], g.pos[i, q] = g.pos[i, q], x[q]
     if try_rest(i, t, g, w.verdicts, w.grid, w.flow, prm, w.slack, scr, w.ledger.stats):
-        g.xu[i] += x[0] - x_old[0]
+        g.xu[i] += g.pos[i, 0] - x[0]
         w.ledger.stats[STAT_REST_ON_HELD] += 1
         return True
     for q in range(3):
-        g.pos[i, q] = x_old[q]
+        g.pos[i, q] = x[q]
     return False
 
 

@@ -50,7 +50,7 @@ CLOSE_SWEEPS = 40
 
 
 @jit
-def close_gaps(x, r, idx, lam, k, most, g, prm):
+def close_gaps(x, r, idx, lam, k, most, g, prm, nrm):
     """Move a grain of radius ``r`` [m] at ``x`` (3,) [m], in place, onto
     those of its ``k`` contacts ``idx`` whose normal force ``lam`` is
     positive, closing their surface gaps to the contact tolerance, and out
@@ -58,10 +58,9 @@ def close_gaps(x, r, idx, lam, k, most, g, prm):
     bearing contact's surface in turn (each the shortest move that closes
     that gap), and onto the surface of each other contact it overlaps,
     which converge to a position that touches the first and enters none of
-    the others. Returns False if they did not converge, or the move would
-    exceed ``most`` [m]."""
+    the others. ``nrm`` (at least 1, 3) is work space. Returns False if they
+    did not converge, or the move would exceed ``most`` [m]."""
     x0, x1, x2 = x[0], x[1], x[2]
-    nrm = np.empty((1, 3))
     for _sweep in range(CLOSE_SWEEPS):
         worst = 0.0
         for s in range(k):
@@ -270,25 +269,49 @@ def come_to_rest(i, k, g, ver, grid, flow, prm, slack, scr, stats):
 
 
 @jit
-def try_rest(i, t, g, ver, grid, flow, prm, slack, scr, stats):
-    """A slow grain comes to rest where it is if its contacts (slow
-    neighbours included) can balance its load at zero velocity."""
-    r = g.radius[i]
-    # contacts within TOUCH_TOL_SCALE tolerances: a located impact can leave
-    # a gap just over one (a slow approach), and a jammed grain must still find it
-    kt = resting_contacts(i, g.pos[i], r, g, grid, prm, slack, scr, True, TOUCH_TOL_SCALE)
-    if kt <= 0:
-        return False
+def rest_load(i, t, g, grid, flow, prm, slack, scr, force):
+    """The load on slow grain ``i`` where it is, at zero velocity at ``t``
+    [s]: the drag of its shaded slices plus its weight, into ``force`` (3,)
+    [N]."""
     nwc = 0
     if prm.drag_on and prm.wake_on:
-        nwc = wake_list(i, g.pos[i], r, slack, g, grid, prm, scr)
-    force = np.empty(3)
-    lam = np.empty(scr.idx.shape[0])
+        nwc = wake_list(i, g.pos[i], g.radius[i], slack, g, grid, prm, scr)
     grain_force(i, g.pos[i], np.zeros(3), t, nwc, g, flow, prm, scr, force)
-    if not load_is_balanced(force, scr.nrm, kt, lam):
+
+
+@jit
+def balanced_contacts(i, scale, force, g, grid, prm, slack, scr):
+    """The contacts of slow grain ``i`` where it is, at gaps below ``scale``
+    contact tolerances (slow neighbours included), if non-negative normal
+    forces from them can balance its load ``force`` [N] (the resting
+    verdict's cone test): their number, with the contacts in ``scr.idx``,
+    their normals in ``scr.nrm`` and normal forces in ``scr.lam``; else 0."""
+    kt = resting_contacts(i, g.pos[i], g.radius[i], g, grid, prm, slack, scr, True, scale)
+    if kt <= 0 or not load_is_balanced(force, scr.nrm, kt, scr.lam):
+        return 0
+    return kt
+
+
+@jit
+def rests_under(i, force, g, ver, grid, flow, prm, slack, scr, stats):
+    """Slow grain ``i`` under load ``force`` [N] comes to rest where it is if
+    its contacts hold it. Contacts within TOUCH_TOL_SCALE tolerances count:
+    a located impact can leave a gap just over one (a slow approach), and a
+    jammed grain must still find it."""
+    kt = balanced_contacts(i, TOUCH_TOL_SCALE, force, g, grid, prm, slack, scr)
+    if kt == 0:
         return False
     come_to_rest(i, kt, g, ver, grid, flow, prm, slack, scr, stats)
     return True
+
+
+@jit
+def try_rest(i, t, g, ver, grid, flow, prm, slack, scr, stats):
+    """A slow grain comes to rest where it is if its contacts (slow
+    neighbours included) can balance its load at zero velocity at ``t``
+    [s] (:func:`rests_under`)."""
+    rest_load(i, t, g, grid, flow, prm, slack, scr, scr.rest[0])
+    return rests_under(i, scr.rest[0], g, ver, grid, flow, prm, slack, scr, stats)
 
 
 @jit
