@@ -16,6 +16,7 @@ import statistics
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import netCDF4
 import numpy as np
@@ -713,6 +714,68 @@ def test_the_python_api_passes_the_spin_up_and_the_fig10_grains(hand_runs, tmp_p
     assert record["options"]["fig10_grains"] == "free"
     assert record["options"]["spin_up"] == 0.2
     assert calls[-1][0] == "free grains"
+
+
+def test_analysis_yaml_records_each_input_as_read_opening_it_once(hand_runs, tmp_path,
+                                                                   monkeypatch):
+    from bedsim.analysis import summary as summary_module
+
+    files, _values, tilts, _angles = hand_runs
+    opened, frames = [], []
+    real_open, real_frame = summary_module.xr.open_dataset, summary_module.frame_positions
+
+    def counting_open(path, *args, **kwargs):
+        opened.append(Path(path).name)
+        return real_open(path, *args, **kwargs)
+
+    def counting_frame(run, index):
+        frames.append(Path(run.file).name)
+        return real_frame(run, index)
+
+    monkeypatch.setattr(summary_module.xr, "open_dataset", counting_open)
+    monkeypatch.setattr(summary_module, "frame_positions", counting_frame)
+    monkeypatch.chdir(tmp_path)
+    analyze([files["A"], files["B"]], tmp_path / "prov", tilt_before=tilts["before"],
+            tilt_after=tilts["after"])
+    record = yaml.safe_load((tmp_path / "prov" / "analysis.yaml").read_text())
+    assert record["inputs"] == [
+        {"role": "run", "file": files["A"].name, "name": "A", "seed": 1,
+         "bedsim_version": "test"},
+        {"role": "run", "file": files["B"].name, "name": "B", "seed": 1,
+         "bedsim_version": "test"},
+        {"role": "tilt_before", "file": tilts["before"].name, "name": "tilt-before",
+         "seed": None, "bedsim_version": "test"},
+        {"role": "tilt_after", "file": tilts["after"].name, "name": "tilt-after",
+         "seed": None, "bedsim_version": "test"},
+    ]
+    # the record comes from the files as read, not from opening them again:
+    # each is opened once, and once more for each frame of positions read
+    for f in (files["A"], files["B"], tilts["before"], tilts["after"]):
+        assert opened.count(f.name) == 1 + frames.count(f.name), (f.name, opened, frames)
+
+
+def test_an_analyze_case_file_is_read_and_parsed_once(hand_runs, tmp_path, monkeypatch):
+    from click.testing import CliRunner
+
+    from bedsim.edge import case as case_module
+    from bedsim.edge.cli import main
+
+    files, _values, _tilts, _angles = hand_runs
+    parsed = []
+    real_parse = case_module.parse_yaml
+
+    def counting_parse(text, source):
+        parsed.append(source)
+        return real_parse(text, source)
+
+    monkeypatch.setattr(case_module, "parse_yaml", counting_parse)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "an.yaml").write_text(f"analyze: {{runs: [{files['A'].name}], tau_c: 0.05}}\n")
+    res = CliRunner().invoke(main, ["analyze", "an.yaml", "-o", "out", "-q"])
+    assert res.exit_code == 0, res.output
+    assert parsed == ["an.yaml"]
+    record = yaml.safe_load((tmp_path / "out" / "analysis.yaml").read_text())
+    assert record["options"]["tau_c"] == 0.05
 
 
 def test_drift_of_thirds_sees_a_step_and_not_noise():

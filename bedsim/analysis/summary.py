@@ -28,7 +28,7 @@ import csv
 import math
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -146,6 +146,7 @@ class RunData:
     config: dict | None = None  # the stored case (parsed YAML)
     length: float = math.nan
     width: float = math.nan
+    origin: dict = field(default_factory=dict)  # name, seed, version it records (_origin)
 
 
 @dataclass(frozen=True)
@@ -158,6 +159,7 @@ class TiltData:
     pocket_angle: np.ndarray
     diameter: np.ndarray
     d50: float
+    origin: dict = field(default_factory=dict)  # name, seed, version it records (_origin)
 
 
 # --------------------------------------------------------------------------
@@ -199,6 +201,16 @@ def _optional_float_attr(ds, name, key):
 
 def _array(ds, var, dtype=float):
     return np.asarray(ds[var].values, dtype=dtype)
+
+
+def _origin(ds) -> dict:
+    """What a file records of how it was made, for ``analysis.yaml``: the
+    case name, the seed and the bedsim version (empty or None where it
+    records none)."""
+    attrs = ds.attrs
+    return {"name": str(attrs.get("name", "")),
+            "seed": int(attrs["seed"]) if "seed" in attrs else None,
+            "bedsim_version": str(attrs.get("bedsim_version", ""))}
 
 
 def _stored_case(ds, name) -> dict:
@@ -250,7 +262,7 @@ def load_run(path, allow_partial=False, notes=None) -> RunData:
         forcing=dict(case.get("forcing") or {}),
         spin_up=_float_attr(ds, name, "spin_up") if "spin_up" in ds.attrs else 0.0,
         config=case, length=_optional_float_attr(ds, name, "domain_length"),
-        width=_optional_float_attr(ds, name, "domain_width"))
+        width=_optional_float_attr(ds, name, "domain_width"), origin=_origin(ds))
 
 
 def frame_positions(run: RunData, index: int) -> np.ndarray | None:
@@ -293,7 +305,7 @@ def load_tilt(path) -> TiltData:
     _require(ds, name, _TILT_VARIABLES, ("d50",), "tilt-test")
     return TiltData(file=name, name=str(ds.attrs.get("name") or Path(name).stem),
                     pocket_angle=_array(ds, "pocket_angle"), diameter=_array(ds, "diameter"),
-                    d50=_float_attr(ds, name, "d50"))
+                    d50=_float_attr(ds, name, "d50"), origin=_origin(ds))
 
 
 # --------------------------------------------------------------------------
@@ -861,7 +873,7 @@ def analyze(runs, outdir, *, tilt_before=None, tilt_after=None, tau_c=0.06, bin_
     options = {"tau_c": tau_c, "bin_width": bin_width, "fig10_grains": fig10_grains}
     if spin_up is not None:
         options["spin_up"] = spin_up
-    write_provenance(out / PROVENANCE_FILE, runs, tilts, options, [csv_path, *written])
+    write_provenance(out / PROVENANCE_FILE, run_data, tilt_data, options, [csv_path, *written])
     figures = [p for p in written if Path(p).suffix == ".png"]
     return Summary(rows, csv=csv_path, figures=figures, notes=notes)
 
@@ -923,21 +935,19 @@ def shown_path(path) -> str:
 def write_provenance(path, runs, tilts, options, outputs) -> Path:
     """``analysis.yaml``: how the folder was made: the bedsim version, the
     options, every input file with the name, seed and bedsim version it
-    records, and the files written (no wall-clock time, so that the same
-    inputs give the same record). Options are numbers, or text for a choice."""
+    records (``runs``, :class:`RunData`; ``tilts``, (which, :class:`TiltData`)
+    pairs, as read), and the files written (no wall-clock time, so that the
+    same inputs give the same record). Options are numbers, or text for a
+    choice."""
     from bedsim import __version__
 
-    def source(p, role):
-        with xr.open_dataset(p) as ds:
-            attrs = ds.attrs
-            return {"role": role, "file": shown_path(p), "name": str(attrs.get("name", "")),
-                    "seed": int(attrs["seed"]) if "seed" in attrs else None,
-                    "bedsim_version": str(attrs.get("bedsim_version", ""))}
+    def source(data, role):
+        return {"role": role, "file": shown_path(data.file), **data.origin}
 
     record = {
         "made_by": f"bedsim {__version__} (bedsim analyze)",
         "options": {k: v if isinstance(v, str) else float(v) for k, v in options.items()},
-        "inputs": [source(p, "run") for p in runs] + [source(p, f"tilt_{w}") for w, p in tilts],
+        "inputs": [source(r, "run") for r in runs] + [source(t, f"tilt_{w}") for w, t in tilts],
         "outputs": [Path(p).name for p in outputs],
     }
     path = Path(path)

@@ -10,7 +10,7 @@ it. Validation, defaults, the frozen section records and the README table
 Public API::
 
     load_case(path, sets=())                       -> Case
-    load_tool_file(path, section, sets=())         -> Tilt | Analyze (tilt-test, analyze)
+    load_tool_file(path, section, sets=(), raw=None) -> Tilt | Analyze (tilt-test, analyze)
     tool_options(section, raw, *, source, ...)     -> Tilt | Analyze
     case_from_text(text, *, source="<text>", base_dir=None, sets=()) -> Case
     apply_overrides(raw, sets)                     -> dict   (``--set a.b=value``)
@@ -1112,10 +1112,13 @@ def read_case_text(path: str | os.PathLike) -> str:
     return text
 
 
-def load_tool_file(path: str | os.PathLike, section: str, sets: Sequence[str] = ()):
-    """Read a ``tilt-test`` or ``analyze`` case file: see :func:`tool_options`."""
+def load_tool_file(path: str | os.PathLike, section: str, sets: Sequence[str] = (),
+                   raw: Any = None):
+    """Read a ``tilt-test`` or ``analyze`` case file: see :func:`tool_options`.
+    ``raw``: its YAML, when the caller has parsed it already."""
     file = os.fspath(path)
-    raw = parse_yaml(read_case_text(file), file)
+    if raw is None:
+        raw = parse_yaml(read_case_text(file), file)
     return tool_options(section, raw, source=file,
                         base_dir=os.path.dirname(os.path.abspath(file)), sets=sets)
 

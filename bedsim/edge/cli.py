@@ -254,15 +254,16 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
                    f"{moving} moving at the end", err=True)
 
 
-def _tool_options(section, inputs, listed_key, cli_sets, sets):
+def _tool_options(section, inputs, listed_key, cli_sets, sets, raw=None):
     """The validated ``tilt`` / ``analyze`` options: from the case file when
-    the one input is YAML, else from the output files named; command-line
-    options (``cli_sets``) and ``--set`` apply on top."""
+    the one input is YAML (``raw``: its YAML, if parsed already), else from
+    the output files named; command-line options (``cli_sets``) and
+    ``--set`` apply on top."""
     from bedsim.edge.case import load_tool_file, tool_options
     from bedsim.io.netcdf import is_netcdf
 
     if len(inputs) == 1 and not is_netcdf(inputs[0]):
-        opts = load_tool_file(inputs[0], section, list(sets) + cli_sets)
+        opts = load_tool_file(inputs[0], section, list(sets) + cli_sets, raw)
         if getattr(opts, listed_key) is None:
             raise InputError(inputs[0], f"{section}.{listed_key}",
                              "required in a case file of this command (the file(s) to read)")
@@ -340,14 +341,15 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, spin_
         given = _option_sets("analyze", tilt_before=tilt_before, tilt_after=tilt_after,
                              tau_c=tau_c, bin_width=bin_width, spin_up=spin_up,
                              fig10_grains=fig10_grains)
-        sweep = _sweep_of(inputs, sets)
+        raw = _yaml_input(inputs)
+        sweep = _sweep_of(raw, inputs, sets)
         if sweep is not None:
             from bedsim.edge.case import tool_options
 
             opts = tool_options("analyze", {"analyze": {}}, source="command line", sets=given)
             runs, swept = [], (sweep.manifest, sweep.keys, sweep.name)
         else:
-            opts = _tool_options("analyze", list(inputs), "runs", given, sets)
+            opts = _tool_options("analyze", list(inputs), "runs", given, sets, raw)
             runs, swept = list(opts.runs), None
         out = _output_folder(output)
         from bedsim.analysis.summary import analyze, format_table
@@ -366,16 +368,23 @@ def analyze_cmd(inputs, output, tilt_before, tilt_after, tau_c, bin_width, spin_
             click.echo(f"note: {note}", err=True)
 
 
-def _sweep_of(inputs, sets):
-    """The sweep, when the one input is a sweep file; else None."""
+def _yaml_input(inputs):
+    """The parsed YAML of the one input when it is not NetCDF (a case or a
+    sweep file, read once for both); else None."""
     from bedsim.edge.case import parse_yaml, read_case_text
-    from bedsim.edge.sweep import is_sweep_file, sweep_from_dict
     from bedsim.io.netcdf import is_netcdf
 
     if len(inputs) != 1 or is_netcdf(inputs[0]):
         return None
-    raw = parse_yaml(read_case_text(inputs[0]), inputs[0])
-    if not is_sweep_file(raw):
+    return parse_yaml(read_case_text(inputs[0]), inputs[0])
+
+
+def _sweep_of(raw, inputs, sets):
+    """The sweep, when the one input (its YAML ``raw``) is a sweep file; else
+    None."""
+    from bedsim.edge.sweep import is_sweep_file, sweep_from_dict
+
+    if raw is None or not is_sweep_file(raw):
         return None
     return sweep_from_dict(raw, inputs[0], sets)
 
