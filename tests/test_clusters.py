@@ -205,6 +205,11 @@ def test_step_end_clusters_on_the_paper_bed_keep_momentum_and_physical_speeds():
     drag = np.linalg.norm(budget["sources"]["drag"])
     assert np.linalg.norm(budget["sources"]["contacts_between_moving"]) < 1e-9 * drag
     assert budget["unaccounted_relative"] < 1e-9
+    # the benchmark's profile counts the cluster step's end as its own phase,
+    # a part of the moving grains' time
+    cyc = sim.phase_cycles()
+    end = cyc["  a cluster's step end (bed impacts, pairs apart, their impulses)"]
+    assert 0 < end < cyc["moving grains (all of advance)"]
 
 
 DATA = Path(__file__).parent / "data"

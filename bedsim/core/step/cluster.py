@@ -54,6 +54,7 @@ from bedsim.core.step.diagnostics import (
     PHASE_IMPACT,
     PHASE_INTEGRATE,
     PHASE_SETTLE,
+    PHASE_STEP_END,
     PHASE_SUPPORTS,
     PHASE_WAKE,
     STAT_AMBIGUOUS,
@@ -1524,6 +1525,8 @@ def advance_cluster(root, t, w):
             break
     if not ended:
         stats[STAT_CLUSTER_CAP] += 1
+    c0 = cycles()
+    stats[PHASE_INTEGRATE] += c0 - c1  # (the last leg's bookkeeping)
     # an impact or a new choice of supports at the end moved a member: its
     # pairs apart again, and no approach among them
     if step_end(prm):
@@ -1537,6 +1540,8 @@ def advance_cluster(root, t, w):
         _onto_own_supports(c, nm, c.x0, c.v0, w, w.scr.pend)
         _separate(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
     cluster_impulses(c, nm, npairs, c.x0, c.v0, w, w.scr.pend)
+    c1 = cycles()
+    stats[PHASE_STEP_END] += c1 - c0
     _write_back(c, nm, x_start, w)
     held = cluster_gap(prm)
     for m in range(nm):

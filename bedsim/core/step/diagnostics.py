@@ -38,11 +38,13 @@ STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_
 # counters. They are for the benchmark report only (bedsim.core.jit.cycles)
 # and never reach an output file, which must not depend on the machine.
 (PHASE_GRID, PHASE_REST, PHASE_MOVING, PHASE_WAKE, PHASE_SUPPORTS, PHASE_INTEGRATE,
- PHASE_COLLIDE, PHASE_IMPACT, PHASE_SETTLE, N_COUNTERS) = range(N_STATS, N_STATS + 10)
+ PHASE_COLLIDE, PHASE_IMPACT, PHASE_STEP_END, PHASE_SETTLE,
+ N_COUNTERS) = range(N_STATS, N_STATS + 11)
 PHASE_NAMES = ("cell list and slack", "resting grains (verdicts, thresholds, starts)",
                "moving grains (all of advance)", "  wake search", "  support selection",
                "  integration (RK4, projection, contact loss)", "  collision search",
                "  impacts (exact contact state, response, new contacts)",
+               "  a cluster's step end (bed impacts, pairs apart, their impulses)",
                "  coming to rest and cache invalidation at the step's ends")
 
 
