@@ -46,7 +46,7 @@ from bedsim.core.motion import (
     support_normal,
     tangential_mass,
 )
-from bedsim.core.neighbours import gather
+from bedsim.core.neighbours import gather, gather_box
 from bedsim.core.records import Cluster, Motion, Scratch
 from bedsim.core.state import FLOOR, NONE, RESTING
 from bedsim.core.step.diagnostics import (
@@ -1053,35 +1053,65 @@ def _put_back_caged(c, nm, npairs, x_start, w):
             _hold_at_start(c, a, x_start, w)
             _hold_at_start(c, b, x_start, w)
         put = True
+    nout = _outside_movers(c, nm, w)
     for m in range(nm):
-        if not c.held[m] and _into_outside_mover(c, m, w):
+        if nout > 0 and not c.held[m] and _into_outside_mover(c, m, nout, w):
             _hold_at_start(c, m, x_start, w)
             put = True
     return put
 
 
 @jit
-def _into_outside_mover(c, m, w):
-    """Does member ``m`` at ``c.x0[m]`` overlap a moving grain outside its
-    cluster by more than the tolerance? The projections move members apart
-    from each other and from the bed only: a member squeezed between them
-    and such a grain (one its step ended against, say) can be pushed into
-    it. It is then caged like a member the bed cages
-    (:func:`_put_back_caged`)."""
+def _outside_movers(c, nm, w):
+    """The moving grains of other clusters that a free member of this one
+    might overlap, for :func:`_into_outside_mover`: those in the cells
+    around the box of the free members' centres (``c.x0``, each by its
+    minimum image from the first member's), widened by the largest free
+    member's radius plus the largest grain's, the tolerance and the cell
+    list's slack. One search for the cluster, where one per member cost
+    some 7 % of the run time (docs/performance.md); it finds every grain
+    that a member's own search would. Written to the front of ``scr.cand``;
+    returns their number."""
     g, prm, grid, scr = w.grains, w.prm, w.grid, w.scr
-    i = c.m[m]
-    r = g.radius[i]
+    x0, y0 = c.x0[0, 0], c.x0[0, 1]
+    lo_x, hi_x, lo_y, hi_y = x0, x0, y0, y0
+    lo_z, hi_z = c.x0[0, 2], c.x0[0, 2]
+    r = 0.0
+    for m in range(nm):
+        if c.held[m]:
+            continue
+        x = x0 + min_image(c.x0[m, 0] - x0, prm.length)
+        y = y0 + min_image(c.x0[m, 1] - y0, prm.width)
+        lo_x, hi_x = min(lo_x, x), max(hi_x, x)
+        lo_y, hi_y = min(lo_y, y), max(hi_y, y)
+        lo_z, hi_z = min(lo_z, c.x0[m, 2]), max(hi_z, c.x0[m, 2])
+        r = max(r, g.radius[c.m[m]])
     reach = r + prm.r_max + prm.tol + w.slack
-    x = c.x0[m]
-    cnt = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, grid.head, grid.nxt,
-                 grid.dims, grid.sizes, scr.cand)
+    cnt = gather_box(lo_x - reach, hi_x + reach, lo_y - reach, hi_y + reach, lo_z - reach,
+                     hi_z + reach, grid.head, grid.nxt, grid.dims, grid.sizes, scr.cand)
+    root = w.cl[ROOT, c.m[0]]
+    k = 0
     for e in range(max(cnt, 0)):
         j = scr.cand[e]
-        if j == i or not _moving(g, j):
-            continue
-        if w.cl[ROOT, j] == w.cl[ROOT, i]:
-            continue  # a member: the projections keep members apart
-        if surface_gap(x, r, j, g.pos, g.radius, prm.length, prm.width) < -prm.tol:
+        if _moving(g, j) and w.cl[ROOT, j] != root:
+            scr.cand[k] = j
+            k += 1
+    return k
+
+
+@jit
+def _into_outside_mover(c, m, nout, w):
+    """Does member ``m`` at ``c.x0[m]`` overlap one of the ``nout`` moving
+    grains outside its cluster (``scr.cand``, :func:`_outside_movers`) by
+    more than the tolerance? The projections move members apart from each
+    other and from the bed only: a member squeezed between them and such a
+    grain (one its step ended against, say) can be pushed into it. It is
+    then caged like a member the bed cages (:func:`_put_back_caged`)."""
+    g, prm, scr = w.grains, w.prm, w.scr
+    x = c.x0[m]
+    r = g.radius[c.m[m]]
+    for e in range(nout):
+        if surface_gap(x, r, scr.cand[e], g.pos, g.radius, prm.length, prm.width) < -prm.tol:
             return True
     return False
 
