@@ -37,7 +37,7 @@ from bedsim.core.step.diagnostics import (
     STAT_REFUSED_STANDING,
 )
 from bedsim.core.step.events import deepens_overlap
-from bedsim.core.step.forces import grain_force, normal_mass
+from bedsim.core.step.forces import normal_mass
 from bedsim.core.step.invalidate import invalidate_around
 from bedsim.core.step.momentum import (
     SRC_BINARY,
@@ -46,7 +46,7 @@ from bedsim.core.step.momentum import (
     book,
     book_contact_impulse,
 )
-from bedsim.core.step.rest import load_is_balanced
+from bedsim.core.step.rest import load_at, load_is_balanced
 from bedsim.core.step.supports import holds_value, resting_contacts
 
 MAX_PARTNERS = 4
@@ -181,10 +181,10 @@ def _on_rest(i, j, tt, x0, v0, n_c, rj, k, nwc, partners, n_partners, w):
         n_partners = add_partner(j, partners, n_partners)
     kt = resting_contacts(i, x0, r, g, w.grid, prm, w.slack, scr, True)
     if k == 2 and kt >= 3:
-        force = np.empty(3)
-        lam = np.empty(scr.idx.shape[0])
-        grain_force(i, x0, np.zeros(3), tt, nwc, g, w.flow, prm, scr, force)
-        if load_is_balanced(force, scr.nrm, kt, lam):
+        # the load where the grain stopped, at its own wake list; scr.rest
+        # and scr.lam are free here (only coming to rest uses them)
+        load_at(i, x0, tt, nwc, g, w.flow, prm, scr, scr.rest[0])
+        if load_is_balanced(scr.rest[0], scr.nrm, kt, scr.lam):
             if deepens_overlap(i, x0, g.pos[i], g, w.grid, prm, w.slack, scr.cand):
                 return JAMMED, n_partners, kt
             return RESTS, n_partners, kt

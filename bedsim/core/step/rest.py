@@ -276,7 +276,15 @@ def rest_load(i, t, g, grid, flow, prm, slack, scr, force):
     nwc = 0
     if prm.drag_on and prm.wake_on:
         nwc = wake_list(i, g.pos[i], g.radius[i], slack, g, grid, prm, scr)
-    grain_force(i, g.pos[i], np.zeros(3), t, nwc, g, flow, prm, scr, force)
+    load_at(i, g.pos[i], t, nwc, g, flow, prm, scr, force)
+
+
+@jit
+def load_at(i, x, t, nwc, g, flow, prm, scr, force):
+    """The load on slow grain ``i`` at ``x`` (3,) [m] at zero velocity at
+    ``t`` [s], its wake from the ``nwc`` candidates in ``scr.wc``: the drag
+    of its shaded slices plus its weight, into ``force`` (3,) [N]."""
+    grain_force(i, x, np.zeros(3), t, nwc, g, flow, prm, scr, force)
 
 
 @jit
