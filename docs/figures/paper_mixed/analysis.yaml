@@ -2,6 +2,7 @@ made_by: bedsim 0.1.0 (bedsim analyze)
 options:
   tau_c: 0.06
   bin_width: 0.5
+  fig10_grains: top
 inputs:
 - role: run
   file: out/paper_mixed/run.nc
