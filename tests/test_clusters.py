@@ -20,9 +20,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bedsim.build.grains import median_by_volume
+from bedsim.core.forcing import make_forcing
+from bedsim.core.records import Grains
+from bedsim.core.step.cluster import ROOT, find_clusters
+from bedsim.core.step.diagnostics import STAT_CLUSTER_JOINS_REFUSED
+from bedsim.core.step.loop import step_slack
+from bedsim.driver.simulation import Simulation
+from bedsim.edge.case import load_case
+
 from .enginekit import particles, sim_from_yaml
 from .oracles import pair_gap
-from .test_momentum import paper_bed
+from .test_momentum import CONFIGS, paper_bed
 from .test_moving_contacts import (
     RHO_S,
     D,
@@ -352,4 +361,88 @@ def test_step_end_clusters_on_the_paper_bed_at_a_higher_stage_break_no_guard_at_
     # chosen afresh where a leg starts
     assert stats["cluster_legs"] < 2.5 * stats["cluster_steps"]
     assert stats["cluster_event_cap_hits"] == 0
+    assert sim.momentum_budget()["unaccounted_relative"] < 1e-9
+
+
+def clusters_now(sim):
+    """The clusters the engine would form at the current state: each grain's
+    cluster root (N,) and the touching pairs the cap kept apart."""
+    g, prm = sim.grains, sim.prm
+    n = len(sim.radius)
+    cl = np.zeros((5, n), dtype=np.int64)
+    stats = np.zeros_like(sim.stats)
+    find_clusters(g, sim.filled_grid(), prm, step_slack(g, prm), np.empty(n, dtype=np.int64),
+                  cl, stats)
+    return cl[ROOT].copy(), int(stats[STAT_CLUSTER_JOINS_REFUSED])
+
+
+def line_in_flight(gaps):
+    """Grains of diameter D in free flight on a line along x, 0.1 m/s each,
+    with the surface gaps ``gaps`` [m] between neighbours (clusters of 48
+    at most: ``located``)."""
+    x = 0.01 + np.concatenate([[0.0], np.cumsum(D + np.asarray(gaps))])
+    rows = [dict(x=xk, y=0.025, z=0.02, diameter=D, vx=0.1) for xk in x]
+    return sim_from_yaml("domain: {length: 0.6, width: 0.05}\n"
+                         "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
+                         "physics: {drag: false, buoyancy: false, added_mass: false}\n"
+                         f"collisions: {{moving: {LOCATED}}}\n"
+                         "gravity: {g: 1.0e-6}\n" + particles(*rows))
+
+
+def test_touching_moving_grains_share_a_cluster_when_the_cap_splits_a_crowd():
+    # 60 grains at gaps of 100 um, within the reach of a step at 0.1 m/s
+    # (200 um), so that all 60 could meet: more than a cluster's 48. Grains
+    # 47 and 48 touch. Joined in index order alone, the cap would close the
+    # first cluster at grains 0-47 and leave the touching pair in two
+    # clusters, each pressing on the other (both steps would end where they
+    # begin). Touching pairs are joined first
+    gaps = np.full(59, 1.0e-4)
+    gaps[47] = 0.0
+    sim = line_in_flight(gaps)
+    assert np.all(sim.state < 4)
+    root, refused = clusters_now(sim)
+    assert root[47] == root[48]
+    assert refused == 0
+    # grains 0-46 (the next join would pass 48), then 47-59
+    sizes = np.bincount(root)
+    assert sorted(sizes[sizes > 0]) == [13, 47]
+
+
+def test_a_touching_group_larger_than_the_cap_is_counted():
+    sim = line_in_flight(np.zeros(49))
+    root, refused = clusters_now(sim)
+    assert np.bincount(root).max() == 48
+    assert refused == 1  # the one touching pair across the two clusters
+    assert root[47] != root[48]
+
+
+def test_the_paper_large_bed_crowd_of_moving_grains_keeps_moving():
+    # The paper's 1.00 x 0.10 m bed at t = 3.2 s of a run of the shipped
+    # configs/paper_mixed_large.yaml on an engine that joined moving grains
+    # in index order only: 3,368 grains in the moving states, groups within
+    # a step's reach of up to 1,900 of them, two clusters filled to the cap
+    # and 99 touching pairs across clusters. There 47 % of the moving grains
+    # stood still from frame to frame (100 % by 5 s) while keeping their
+    # speeds, and the flux fell to zero. From this frame every moving grain
+    # must move within a few steps, and no touching pair is split
+    case = load_case(CONFIGS / "paper_mixed_large.yaml")
+    a = np.load(DATA / "paper_mixed_large_t3.2.npz")
+    grains = Grains(pos=a["pos"], vel=a["vel"], diameter=a["diameter"], fixed=a["fixed"])
+    sim = Simulation(case, grains, make_forcing(case), median_by_volume(a["diameter"]))
+    sim.classify()
+    root, refused = clusters_now(sim)
+    assert refused == 0
+    assert np.bincount(root).max() == 1024  # a crowd beyond the cap
+    sim.advance(2)
+    before = sim.pos.copy()
+    moving_before = sim.state < 4
+    sim.advance(8)
+    assert sim.fault() is None
+    moving = moving_before & (sim.state < 4)
+    unmoved = np.all(sim.pos == before, axis=1) & moving
+    assert moving.sum() > 3000
+    assert unmoved.sum() < 0.01 * moving.sum()
+    stats = sim.stats_dict()
+    assert stats["cluster_joins_refused"] == 0
+    assert stats["cluster_steps_cut"] < 0.05 * stats["cluster_steps"]
     assert sim.momentum_budget()["unaccounted_relative"] < 1e-9

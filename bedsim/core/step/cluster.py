@@ -60,6 +60,7 @@ from bedsim.core.step.diagnostics import (
     STAT_AMBIGUOUS,
     STAT_CLUSTER_CAP,
     STAT_CLUSTER_CUTS,
+    STAT_CLUSTER_JOINS_REFUSED,
     STAT_CLUSTER_LEGS,
     STAT_CLUSTER_LOCKED,
     STAT_CLUSTER_MEMBERS,
@@ -259,14 +260,39 @@ def _speed(v, i):
 
 
 @jit
-def find_clusters(g, grid, prm, slack, cand, cl):
+def _join(cl, i, j, cap):
+    """Union of the clusters of ``i`` and ``j`` (the smaller root the root),
+    unless together they would hold more than ``cap`` grains. Returns
+    whether they are one cluster now."""
+    a = _root(cl, i)
+    b = _root(cl, j)
+    if a == b:
+        return True
+    if cl[SIZE, a] + cl[SIZE, b] > cap:
+        return False
+    if b < a:
+        a, b = b, a
+    cl[ROOT, b] = a
+    cl[SIZE, a] += cl[SIZE, b]
+    return True
+
+
+@jit
+def find_clusters(g, grid, prm, slack, cand, cl, stats):
     """Join the moving grains that touch, or can meet within the step
     (:func:`meet_reach`), into clusters of at most :func:`member_cap`
-    (union-find over such pairs, in index order; ``slack`` [m] bounds any
-    grain's motion in the step). Leaves
-    in ``cl`` (5, N): each grain's cluster root, the root's size, and the
-    members of each cluster of two or more as a list in index order
-    (``FIRST`` at the root, ``NEXT`` per member; ``NONE`` ends it)."""
+    (union-find over such pairs in index order; ``slack`` [m] bounds any
+    grain's motion in the step). Touching pairs (surface gap below
+    :func:`cluster_gap`) are joined first, in a pass of their own, so that
+    the cap splits a crowd of moving grains only where they do not touch:
+    a touching pair in two clusters presses across them, and each
+    cluster's step would end at its very start against the other (a
+    deadlock that grows once the crowd passes the cap). A touching pair
+    the cap still keeps apart is counted in ``stats``
+    (``STAT_CLUSTER_JOINS_REFUSED``). Leaves in ``cl`` (5, N): each grain's
+    cluster root, the root's size, and the members of each cluster of two
+    or more as a list in index order (``FIRST`` at the root, ``NEXT`` per
+    member; ``NONE`` ends it)."""
     n = g.pos.shape[0]
     gap_max = cluster_gap(prm)
     cap = member_cap(prm)
@@ -275,29 +301,26 @@ def find_clusters(g, grid, prm, slack, cand, cl):
         cl[SIZE, i] = 1
         cl[FIRST, i] = NONE
         cl[NEXT, i] = NONE
-    for i in range(n):
-        if not _moving(g, i):
-            continue
-        r = g.radius[i]
-        reach = r + prm.r_max + gap_max + 2.0 * slack
-        x = g.pos[i]
-        m = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, grid.head, grid.nxt,
-                   grid.dims, grid.sizes, cand)
-        for p in range(max(m, 0)):
-            j = cand[p]
-            if j <= i or not _moving(g, j):
+    for touching in (True, False):
+        for i in range(n):
+            if not _moving(g, i):
                 continue
-            if (surface_gap(x, r, j, g.pos, g.radius, prm.length, prm.width)
-                    >= meet_reach(_speed(g.vel, i), _speed(g.vel, j), prm)):
-                continue
-            a = _root(cl, i)
-            b = _root(cl, j)
-            if a == b or cl[SIZE, a] + cl[SIZE, b] > cap:
-                continue
-            if b < a:
-                a, b = b, a
-            cl[ROOT, b] = a
-            cl[SIZE, a] += cl[SIZE, b]
+            r = g.radius[i]
+            reach = r + prm.r_max + gap_max + 2.0 * slack
+            x = g.pos[i]
+            m = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, grid.head, grid.nxt,
+                       grid.dims, grid.sizes, cand)
+            for p in range(max(m, 0)):
+                j = cand[p]
+                if j <= i or not _moving(g, j):
+                    continue
+                gap = surface_gap(x, r, j, g.pos, g.radius, prm.length, prm.width)
+                if touching:
+                    if gap < gap_max and not _join(cl, i, j, cap):
+                        stats[STAT_CLUSTER_JOINS_REFUSED] += 1
+                elif gap >= gap_max and gap < meet_reach(_speed(g.vel, i), _speed(g.vel, j),
+                                                         prm):
+                    _join(cl, i, j, cap)
     for i in range(n):
         if not _moving(g, i):
             continue

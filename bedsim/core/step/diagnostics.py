@@ -23,7 +23,8 @@ from bedsim.core.wake import drag_force, fully_buried
  STAT_THRESHOLDS, STAT_MOVING_STEPS, STAT_DEGENERATE, STAT_JAMS, STAT_WAITS,
  STAT_CUT, STAT_BINARY_START, STAT_CLUSTER_STEPS, STAT_CLUSTER_MEMBERS, STAT_CLUSTER_CUTS,
  STAT_CLUSTER_CAP, STAT_CLUSTER_PAIRS_DROPPED, STAT_CLUSTER_LEGS, STAT_CLUSTER_LOCKED,
- STAT_REFUSED_STANDING, STAT_REST_ON_HELD, N_STATS) = range(28)
+ STAT_REFUSED_STANDING, STAT_REST_ON_HELD, STAT_CLUSTER_JOINS_REFUSED,
+ N_STATS) = range(29)
 
 STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_impacts",
               "refused_steps", "contact_losses", "ambiguous_contact_sets", "event_cap_hits",
@@ -32,7 +33,7 @@ STAT_NAMES = ("steps", "starts", "stops", "rebounds", "damped_impacts", "binary_
               "binary_at_leg_start", "cluster_steps", "cluster_member_steps",
               "cluster_steps_cut", "cluster_event_cap_hits", "cluster_pairs_dropped",
               "cluster_legs", "cluster_locked_overlaps", "refusals_met_standing",
-              "cluster_rests_on_held")
+              "cluster_rests_on_held", "cluster_joins_refused")
 
 # Cycle counters of the engine's phases, in the same array after the event
 # counters. They are for the benchmark report only (bedsim.core.jit.cycles)

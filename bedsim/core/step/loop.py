@@ -152,7 +152,7 @@ def run_steps(nsteps, step0, g, ver, grid, flow, prm, led):
             if scr.fault[0] != 0:
                 return s, BUFFER_OVERFLOW, scr.fault
             slack = step_slack(g, prm)  # the grains that started move too
-            find_clusters(g, grid, prm, slack, scr.cand, cl)
+            find_clusters(g, grid, prm, slack, scr.cand, cl, led.stats)
             w = World(g, ver, grid, flow, prm, scr, led, slack, step0 + s, done, resume, cl, clu)
         led.stats[PHASE_GRID] += cycles() - c0
         for i in range(n):
