@@ -252,6 +252,12 @@ def run_cmd(case_file, bed_file, output, sets, allow_partial, resume, quiet):
         moving = int((sim.state <= 3).sum())
         click.echo(f"{out}: {len(sim.radius)} grains, {sim.time:.3f} s simulated, "
                    f"{moving} moving at the end", err=True)
+    split = sim.stats_dict()["cluster_joins_refused"]
+    if split:
+        click.echo(f"bedsim: warning: touching moving grains were split between two clusters "
+                   f"at {split} pair-steps (more touching grains than a cluster holds); where "
+                   "such clusters press on each other transport can stall (docs/engine.md, "
+                   "\"Size\")", err=True)
 
 
 def _tool_options(section, inputs, listed_key, cli_sets, sets, raw=None):
