@@ -194,17 +194,11 @@ def test_a_complete_run_takes_its_name_and_a_second_writer_is_kept_off(run_file,
 
 
 def test_a_run_warns_when_touching_moving_grains_are_split_between_clusters(tmp_path):
+    from .test_clusters import line_in_flight_case
+
     # 50 touching grains in flight, with clusters of 48 at most (`located`):
     # one touching pair lies across two clusters at the first step
-    rows = "\n".join(f"    - {{x: {0.01 + k * 0.005:.6f}, y: 0.025, z: 0.02, diameter: 0.005, "
-                     "vx: 0.1}" for k in range(50))
-    (tmp_path / "c.yaml").write_text(
-        "domain: {length: 0.6, width: 0.05}\n"
-        "time: {dt: 1.0e-3, duration: 1.0e-3, output_interval: 1.0e-3}\n"
-        "physics: {drag: false, buoyancy: false, added_mass: false}\n"
-        "collisions: {moving: cluster, cluster_events: located}\n"
-        "gravity: {g: 1.0e-6}\n"
-        "scene:\n  particles:\n" + rows + "\n")
+    (tmp_path / "c.yaml").write_text(line_in_flight_case(np.zeros(49), duration=1.0e-3))
     res = bedsim("run", tmp_path / "c.yaml", "-o", tmp_path / "r.nc", "--quiet")
     assert res.returncode == 0, res.stderr
     assert "split between two clusters at 1 pair-steps" in res.stderr

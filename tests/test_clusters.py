@@ -376,17 +376,22 @@ def clusters_now(sim):
     return cl[ROOT].copy(), int(stats[STAT_CLUSTER_JOINS_REFUSED])
 
 
-def line_in_flight(gaps):
-    """Grains of diameter D in free flight on a line along x, 0.1 m/s each,
-    with the surface gaps ``gaps`` [m] between neighbours (clusters of 48
-    at most: ``located``)."""
+def line_in_flight_case(gaps, duration=1.0):
+    """Case text: grains of diameter D in free flight on a line along x,
+    0.1 m/s each, with the surface gaps ``gaps`` [m] between neighbours
+    (clusters of 48 at most: ``located``), for ``duration`` [s] at 1 ms."""
     x = 0.01 + np.concatenate([[0.0], np.cumsum(D + np.asarray(gaps))])
     rows = [dict(x=xk, y=0.025, z=0.02, diameter=D, vx=0.1) for xk in x]
-    return sim_from_yaml("domain: {length: 0.6, width: 0.05}\n"
-                         "time: {dt: 1.0e-3, duration: 1.0, output_interval: 0.001}\n"
-                         "physics: {drag: false, buoyancy: false, added_mass: false}\n"
-                         f"collisions: {{moving: {LOCATED}}}\n"
-                         "gravity: {g: 1.0e-6}\n" + particles(*rows))
+    return ("domain: {length: 0.6, width: 0.05}\n"
+            f"time: {{dt: 1.0e-3, duration: {duration}, output_interval: 1.0e-3}}\n"
+            "physics: {drag: false, buoyancy: false, added_mass: false}\n"
+            f"collisions: {{moving: {LOCATED}}}\n"
+            "gravity: {g: 1.0e-6}\n" + particles(*rows))
+
+
+def line_in_flight(gaps):
+    """:func:`line_in_flight_case` as a simulation."""
+    return sim_from_yaml(line_in_flight_case(gaps))
 
 
 def test_touching_moving_grains_share_a_cluster_when_the_cap_splits_a_crowd():
