@@ -22,9 +22,19 @@ import pytest
 
 from bedsim.build.grains import median_by_volume
 from bedsim.core.forcing import make_forcing
-from bedsim.core.records import Grains
-from bedsim.core.step.cluster import ROOT, find_clusters
+from bedsim.core.records import Grains, World
+from bedsim.core.step.buffers import scratch_for
+from bedsim.core.step.cluster import (
+    GRID_PAIRS,
+    ROOT,
+    SIZE,
+    _gather,
+    _member_pairs,
+    find_clusters,
+    make_cluster,
+)
 from bedsim.core.step.diagnostics import STAT_CLUSTER_JOINS_REFUSED
+from bedsim.core.step.forces import wake_list
 from bedsim.core.step.loop import step_slack
 from bedsim.driver.simulation import Simulation
 from bedsim.edge.case import load_case
@@ -376,22 +386,23 @@ def clusters_now(sim):
     return cl[ROOT].copy(), int(stats[STAT_CLUSTER_JOINS_REFUSED])
 
 
-def line_in_flight_case(gaps, duration=1.0):
+def line_in_flight_case(gaps, duration=1.0, moving=LOCATED):
     """Case text: grains of diameter D in free flight on a line along x,
     0.1 m/s each, with the surface gaps ``gaps`` [m] between neighbours
-    (clusters of 48 at most: ``located``), for ``duration`` [s] at 1 ms."""
+    (by default clusters of 48 at most: ``located``), for ``duration`` [s]
+    at 1 ms, in a domain 0.1 m longer than the line."""
     x = 0.01 + np.concatenate([[0.0], np.cumsum(D + np.asarray(gaps))])
     rows = [dict(x=xk, y=0.025, z=0.02, diameter=D, vx=0.1) for xk in x]
-    return ("domain: {length: 0.6, width: 0.05}\n"
+    return (f"domain: {{length: {x[-1] + 0.1:.6f}, width: 0.05}}\n"
             f"time: {{dt: 1.0e-3, duration: {duration}, output_interval: 1.0e-3}}\n"
             "physics: {drag: false, buoyancy: false, added_mass: false}\n"
-            f"collisions: {{moving: {LOCATED}}}\n"
+            f"collisions: {{moving: {moving}}}\n"
             "gravity: {g: 1.0e-6}\n" + particles(*rows))
 
 
-def line_in_flight(gaps):
+def line_in_flight(gaps, moving=LOCATED):
     """:func:`line_in_flight_case` as a simulation."""
-    return sim_from_yaml(line_in_flight_case(gaps))
+    return sim_from_yaml(line_in_flight_case(gaps, moving=moving))
 
 
 def test_touching_moving_grains_share_a_cluster_when_the_cap_splits_a_crowd():
@@ -421,6 +432,31 @@ def test_a_touching_group_larger_than_the_cap_is_counted():
     assert root[47] != root[48]
 
 
+def test_a_touching_line_of_1100_moving_grains_is_one_cluster_and_moves_as_one():
+    # more grains than the 1,024 a cluster held at most before (step_end):
+    # split there, each part would press on the other at every step and
+    # both would stand still. Now the line is one cluster, found through
+    # the cell grid (more than GRID_PAIRS members), and flies at 0.1 m/s
+    n = 1100
+    sim = line_in_flight(np.zeros(n - 1), moving=STEP_END)
+    root, refused = clusters_now(sim)
+    assert refused == 0
+    assert np.bincount(root).max() == n
+    x0 = sim.pos[:, 0].copy()
+    p0 = sim.momentum()
+    sim.advance(5)
+    assert sim.fault() is None
+    assert np.all(sim.state < 4)
+    assert np.allclose(sim.pos[:, 0] - x0, 0.1 * 5 * 1.0e-3, rtol=0, atol=1e-9)
+    assert np.allclose(sim.vel[:, 0], 0.1, rtol=0, atol=1e-9)
+    assert sim.momentum()[0] == pytest.approx(p0[0], rel=1e-12)
+    stats = sim.stats_dict()
+    assert stats["cluster_steps"] == 5
+    assert stats["cluster_member_steps"] == 5 * n
+    assert stats["cluster_steps_cut"] == 0
+    assert stats["cluster_pairs_dropped"] == 0
+
+
 def test_the_paper_large_bed_crowd_of_moving_grains_keeps_moving():
     # The paper's 1.00 x 0.10 m bed at t = 3.2 s of a run of the shipped
     # configs/paper_mixed_large.yaml on an engine that joined moving grains
@@ -430,14 +466,11 @@ def test_the_paper_large_bed_crowd_of_moving_grains_keeps_moving():
     # stood still from frame to frame (100 % by 5 s) while keeping their
     # speeds, and the flux fell to zero. From this frame every moving grain
     # must move within a few steps, and no touching pair is split
-    case = load_case(CONFIGS / "paper_mixed_large.yaml")
-    a = np.load(DATA / "paper_mixed_large_t3.2.npz")
-    grains = Grains(pos=a["pos"], vel=a["vel"], diameter=a["diameter"], fixed=a["fixed"])
-    sim = Simulation(case, grains, make_forcing(case), median_by_volume(a["diameter"]))
-    sim.classify()
+    sim = large_bed_at_t32()
     root, refused = clusters_now(sim)
     assert refused == 0
-    assert np.bincount(root).max() == 1024  # a crowd beyond the cap
+    # one cluster holds the crowd that the old cap of 1,024 split
+    assert np.bincount(root).max() > 1024
     sim.advance(2)
     before = sim.pos.copy()
     moving_before = sim.state < 4
@@ -451,3 +484,57 @@ def test_the_paper_large_bed_crowd_of_moving_grains_keeps_moving():
     assert stats["cluster_joins_refused"] == 0
     assert stats["cluster_steps_cut"] < 0.05 * stats["cluster_steps"]
     assert sim.momentum_budget()["unaccounted_relative"] < 1e-9
+
+
+def large_bed_at_t32():
+    """The paper's 1.00 x 0.10 m bed at the crowded frame of
+    tests/data/paper_mixed_large_t3.2.npz, classified."""
+    case = load_case(CONFIGS / "paper_mixed_large.yaml")
+    a = np.load(DATA / "paper_mixed_large_t3.2.npz")
+    grains = Grains(pos=a["pos"], vel=a["vel"], diameter=a["diameter"], fixed=a["fixed"])
+    sim = Simulation(case, grains, make_forcing(case), median_by_volume(a["diameter"]))
+    sim.classify()
+    return sim
+
+
+def test_a_large_clusters_wake_lists_and_pairs_are_those_of_the_direct_searches():
+    # The largest cluster of the large bed's crowd gathered into work arrays
+    # whose pool of wake candidates holds 64 entries, far fewer than its
+    # members need: the pool must grow, and every member's slice of it must
+    # hold what the search of that one grain finds (makers first, burying
+    # grains at the end). Its pairs of members, found through the cell grid,
+    # must be those of the test of every pair, in the same order
+    sim = large_bed_at_t32()
+    g, prm = sim.grains, sim.prm
+    n = len(sim.radius)
+    grid = sim.filled_grid()
+    slack = step_slack(g, prm)
+    cl = np.zeros((5, n), dtype=np.int64)
+    find_clusters(g, grid, prm, slack, np.empty(n, dtype=np.int64), cl, np.zeros_like(sim.stats))
+    roots = np.flatnonzero(cl[ROOT] == np.arange(n))
+    root = int(roots[np.argmax(cl[SIZE, roots])])
+    scr = scratch_for(g, sim.flow.zeta.shape[0], prm.tol)
+    pool = 64
+    clu = make_cluster(n, prm)._replace(wc=np.zeros(pool, dtype=np.int64))
+    w = World(g, sim.verdicts, grid, sim.flow, prm, scr, sim.ledger, slack, sim.step,
+              np.zeros(n, dtype=np.bool_), np.full((n, 2), -1.0), cl, clu)
+    c, nm, npairs = _gather(root, sim.time, w)
+    assert nm == cl[SIZE, root] > max(1024, GRID_PAIRS)
+    assert c.woff[nm] > pool and c.wc.shape[0] >= c.woff[nm]
+    gmag = math.hypot(prm.gx, prm.gz)
+    for m in range(nm):
+        i = c.m[m]
+        margin = np.linalg.norm(c.v0[m]) * prm.dt + 10.0 * gmag * prm.dt**2 + slack
+        nwc = wake_list(i, c.x0[m], sim.radius[i], margin, g, grid, prm, scr)
+        nb = scr.wc[-1]
+        own = c.wc[c.woff[m]:c.woff[m + 1]]
+        assert c.nwc[m] == nwc
+        assert len(own) == nwc + nb + 1 and own[-1] == nb
+        assert np.array_equal(own[:nwc], scr.wc[:nwc])
+        assert np.array_equal(own[nwc:-1], scr.wc[len(scr.wc) - 1 - nb:-1])
+    assert np.sum(c.nwc[:nm]) > 10 * nm  # members shaded by many grains
+    by_grid = (c.pa[:npairs].copy(), c.pb[:npairs].copy())
+    assert npairs > nm
+    assert _member_pairs(c, nm, w, False) == npairs
+    assert np.array_equal(c.pa[:npairs], by_grid[0])
+    assert np.array_equal(c.pb[:npairs], by_grid[1])

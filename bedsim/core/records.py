@@ -131,7 +131,11 @@ Cluster = namedtuple("Cluster", [
     "sups",  # (M, 2) int64 each member's resting or fixed supports (or FLOOR)
     "k",     # (M,) int64 how many hold
     "nwc",   # (M,) int64 wake candidates of each member
-    "wc",    # (M, 2N + 2) int64 each member's wake candidates (Scratch.wc's layout)
+    "wc",    # (W,) int64 the members' wake candidates, each member's in Scratch.wc's
+             # layout (makers first, burying grains last) at wc[woff[m]:woff[m + 1]]
+    "woff",  # (M + 1,) int64 where each member's wake candidates begin in wc
+    "row",   # (N,) int64 each grain's row in m if it is a member (stale elsewhere:
+             # grain j is a member iff row[j] < members and m[row[j]] == j)
     "pa", "pb",  # (P,) int64 the members (rows of m) of each pair (pb -1: a resting grain)
     "act",   # (P,) bool: the pair presses (not separating at the step's start)
     "x0", "v0", "x1", "v1", "xs", "vs",  # (M, 3) float64 states [m, m/s]

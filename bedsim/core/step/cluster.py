@@ -49,6 +49,7 @@ from bedsim.core.motion import (
 from bedsim.core.neighbours import gather, gather_box
 from bedsim.core.records import Cluster, Motion, Scratch
 from bedsim.core.state import FLOOR, NONE, RESTING
+from bedsim.core.step.buffers import OVERFLOW_CANDIDATES, report_overflow
 from bedsim.core.step.diagnostics import (
     PHASE_COLLIDE,
     PHASE_IMPACT,
@@ -115,6 +116,8 @@ cluster that reaches it ends its step where it is, with its velocities
 
 ROOT, SIZE, FIRST, NEXT, TAIL = 0, 1, 2, 3, 4
 
+assert Cluster._fields.index("wc") == 4  # the slices in :func:`_wake_lists`
+
 CONTINUE, CUT = 0, 1
 
 LOSS, CONTACT = 0, 1
@@ -148,16 +151,27 @@ PUT_BACK_ROUNDS = 4
 """Rounds of caged members put back, each followed by the projection, at
 most where a cluster's step ends (:func:`_put_back_caged`)."""
 
-STEP_END_MEMBERS = 1024
-"""Grains in one cluster at most with ``collisions.cluster_events:
-step_end`` (never more than the bed holds)."""
+STEP_END_MEMBER_PAIRS = 8
+"""Pairs of members per member in one cluster at most with ``step_end``
+(and 8192 at least), where a cluster has no cap on its members: the
+crowds of the paper's 1.00 x 0.10 m bed at t = 3.2 s (clusters of 1,567
+and 1,872) have 1.4-1.5 per member. Beyond it a pair is counted in
+``cluster_pairs_dropped``."""
 
-STEP_END_MEMBER_PAIRS = 8192
-"""Pairs of members in one cluster at most with ``step_end``."""
+STEP_END_PAIRS = 2 * STEP_END_MEMBER_PAIRS
+"""Pairs in one cluster per member at most with ``step_end``: those of
+members, then each member with the resting grains it can meet within the
+step."""
 
-STEP_END_PAIRS = 16384
-"""Pairs in one cluster at most with ``step_end``: those of members, then
-each member with the resting grains it can meet within the step."""
+WAKE_PER_MEMBER = 256
+"""Wake candidates per member the pool of a cluster's wake lists holds
+before it grows (:func:`_wake_lists`): the members of those crowds have
+170-250 on average (makers and burying grains), at most 275."""
+
+GRID_PAIRS = 64
+"""Members above which a cluster's pairs of members are found in the cell
+grid instead of by testing every pair of members: the same pairs in the
+same order, at a cost linear in the members (:func:`_member_pairs`)."""
 
 NEAR_BED = 64
 """Resting and fixed grains near one member kept for the searches of its
@@ -181,9 +195,17 @@ def step_end(prm):
 
 
 @jit
-def member_cap(prm):
-    """Grains in one cluster at most."""
-    return STEP_END_MEMBERS if step_end(prm) else MAX_MEMBERS
+def member_cap(prm, n):
+    """Grains in one cluster at most in a bed of ``n``: all of them with
+    ``step_end`` (a cap would split touching grains, whose clusters then
+    press on each other and stand still), ``MAX_MEMBERS`` when located."""
+    return max(n, 1) if step_end(prm) else min(MAX_MEMBERS, max(n, 1))
+
+
+@jit
+def member_pair_cap(c, prm):
+    """Pairs of members in one cluster at most, for its work arrays ``c``."""
+    return c.pa.shape[0] // 2 if step_end(prm) else MAX_MEMBER_PAIRS
 
 
 @jit
@@ -198,15 +220,21 @@ def cluster_gap(prm):
 @jit
 def make_cluster(n, prm):
     """The work arrays of a cluster's step for a bed of ``n`` grains (tiny
-    ones when clusters are off). Memory: about ``8 M (2 n + 40)`` bytes for
-    ``M`` members at most (:func:`member_cap`, at most ``n``)."""
+    ones when clusters are off), for ``M`` members at most
+    (:func:`member_cap`). Memory: about ``6 M`` kB with ``step_end``
+    (``M = n``: 64 MB for the paper's 11,000 grains), most of it the pairs'
+    and the wake lists'; the pages a step does not touch are never
+    backed."""
     on = prm.cluster != 0
-    m = min(member_cap(prm), max(n, 1)) if on else 1
-    p = (STEP_END_PAIRS if step_end(prm) else MAX_PAIRS) if on else 1
-    lw = 2 * n + 2 if on else 1
+    m = member_cap(prm, n) if on else 1
+    p = 1
+    if on:
+        p = max(16384, STEP_END_PAIRS * m) if step_end(prm) else MAX_PAIRS
+    lw = max(2 * n + 2, WAKE_PER_MEMBER * m) if on else 1
     return Cluster(np.empty(m, dtype=np.int64), np.empty((m, 2), dtype=np.int64),
                    np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64),
-                   np.zeros((m, lw), dtype=np.int64), np.empty(p, dtype=np.int64),
+                   np.zeros(lw, dtype=np.int64), np.zeros(m + 1, dtype=np.int64),
+                   np.full(max(n, 1), -1, dtype=np.int64), np.empty(p, dtype=np.int64),
                    np.empty(p, dtype=np.int64), np.zeros(p, dtype=np.bool_),
                    np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3)),
                    np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((4, m, 3)),
@@ -281,7 +309,7 @@ def _join(cl, i, j, cap):
 def find_clusters(g, grid, prm, slack, cand, cl, stats):
     """Join the moving grains that touch, or can meet within the step
     (:func:`meet_reach`), into clusters of at most :func:`member_cap`
-    (union-find over such pairs in index order; ``slack`` [m] bounds any
+    grains (union-find over such pairs in index order; ``slack`` [m] bounds any
     grain's motion in the step). Touching pairs (surface gap below
     :func:`cluster_gap`) are joined first, in a pass of their own, so that
     the cap splits a crowd of moving grains only where they do not touch:
@@ -295,7 +323,7 @@ def find_clusters(g, grid, prm, slack, cand, cl, stats):
     member; ``NONE`` ends it)."""
     n = g.pos.shape[0]
     gap_max = cluster_gap(prm)
-    cap = member_cap(prm)
+    cap = member_cap(prm, n)
     for i in range(n):
         cl[ROOT, i] = i
         cl[SIZE, i] = 1
@@ -343,8 +371,9 @@ def in_cluster(i, w):
 
 @jit
 def _member_scratch(c, m, scr):
-    return Scratch(scr.cand, c.wc[m], scr.idx, scr.nrm, scr.dinv, scr.fac, scr.mk, scr.rt,
-                   scr.work, scr.imp, scr.pend, scr.fault, scr.rest, scr.lam)
+    return Scratch(scr.cand, c.wc[c.woff[m]:c.woff[m + 1]], scr.idx, scr.nrm, scr.dinv,
+                   scr.fac, scr.mk, scr.rt, scr.work, scr.imp, scr.pend, scr.fault, scr.rest,
+                   scr.lam)
 
 
 @jit
@@ -985,7 +1014,7 @@ def _member_pairs_met(c, nm, x_start, s_start, w):
                     or _has_member_pair(c, lo, hi)):
                 continue
             p = c.cnt[0]
-            if p >= STEP_END_MEMBER_PAIRS or p >= c.pa.shape[0]:
+            if p >= member_pair_cap(c, prm):
                 w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
                 return added
             c.pa[p] = lo
@@ -1280,13 +1309,15 @@ def _impact(c, nm, npairs, m, j, tt, at_start, w):
 def _gather(root, t, w):
     """The members of the cluster of ``root`` into ``w.clu`` with their
     states and supports (resting or fixed ones only: the others are members
-    or will be met), their wake candidates and their touching pairs.
-    Returns ``(members, pairs)``."""
+    or will be met), their wake candidates and their pairs that can meet
+    within the step. Returns ``(c, members, pairs)``: the work arrays (those
+    of ``w.clu``, with a larger pool of wake candidates if it was full)."""
     g, prm, c = w.grains, w.prm, w.clu
     nm = 0
     i = w.cl[FIRST, root]
     while i != NONE:
         c.m[nm] = i
+        c.row[i] = nm
         w.done[i] = True
         for q in range(3):
             c.x0[nm, q] = g.pos[i, q]
@@ -1309,32 +1340,124 @@ def _gather(root, t, w):
         c.held[nm] = False
         nm += 1
         i = w.cl[NEXT, i]
-    gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
-    for m in range(nm):
-        i = c.m[m]
-        c.nwc[m] = 0
-        if prm.drag_on and prm.wake_on:
-            vmag = math.sqrt(c.v0[m, 0] ** 2 + c.v0[m, 1] ** 2 + c.v0[m, 2] ** 2)
-            margin = vmag * prm.dt + 10.0 * gmag * prm.dt * prm.dt + w.slack
-            c.nwc[m] = wake_list(i, c.x0[m], g.radius[i], margin, g, w.grid, prm,
-                                 _member_scratch(c, m, w.scr))
-    # every pair of members that can meet within the step (a member's
-    # collision search passes over the other members)
-    npairs = 0
-    cap = STEP_END_MEMBER_PAIRS if step_end(prm) else MAX_MEMBER_PAIRS
-    for a in range(nm):
-        for b in range(a + 1, nm):
-            if npairs >= cap:
-                w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
-                continue
-            c.pa[npairs] = a
-            c.pb[npairs] = b
-            gap, _vn, _d, _v2 = _pair_normal(c, npairs, c.x0, c.v0, w)
-            if gap < meet_reach(_speed(c.v0, a), _speed(c.v0, b), prm):
-                npairs += 1
+    c = _wake_lists(c, nm, w)
+    npairs = _member_pairs(c, nm, w, nm > GRID_PAIRS)
     c.cnt[0] = npairs
     c.cnt[1] = npairs
-    return nm, npairs
+    return c, nm, npairs
+
+
+@jit
+def _wake_lists(c, nm, w):
+    """Each member's wake candidates where its step begins (with a margin
+    for the step's motion), one after another in the pool ``c.wc``: found
+    in ``w.scr.wc`` and copied, burying grains at the end of the member's
+    own slice as :func:`bedsim.core.wake.slice_wake` reads them. A pool
+    that fills is doubled for this step (the work arrays returned with
+    it)."""
+    g, prm = w.grains, w.prm
+    gmag = math.sqrt(prm.gx * prm.gx + prm.gz * prm.gz)
+    pool = c.wc
+    src = w.scr.wc
+    last = src.shape[0] - 1
+    off = 0
+    for m in range(nm):
+        c.woff[m] = off
+        c.nwc[m] = 0
+        if not (prm.drag_on and prm.wake_on):
+            continue
+        vmag = math.sqrt(c.v0[m, 0] ** 2 + c.v0[m, 1] ** 2 + c.v0[m, 2] ** 2)
+        margin = vmag * prm.dt + 10.0 * gmag * prm.dt * prm.dt + w.slack
+        nwc = wake_list(c.m[m], c.x0[m], g.radius[c.m[m]], margin, g, w.grid, prm, w.scr)
+        nb = src[last] if w.scr.fault[0] == 0 else 0
+        size = nwc + nb + 1
+        if off + size > pool.shape[0]:
+            grown = np.empty(max(2 * pool.shape[0], off + size), dtype=np.int64)
+            grown[:off] = pool[:off]
+            pool = grown
+        for q in range(nwc):
+            pool[off + q] = src[q]
+        end = off + size - 1
+        pool[end] = nb
+        for b in range(nb):
+            pool[end - 1 - b] = src[last - 1 - b]
+        c.nwc[m] = nwc
+        off += size
+    c.woff[nm] = off
+    if pool is c.wc:
+        return c
+    return Cluster(*(c[:4] + (pool,) + c[5:]))
+
+
+@jit
+def member_row(c, nm, j):
+    """Grain ``j``'s row among the ``nm`` members of the cluster in ``c``
+    (-1: not a member)."""
+    r = c.row[j]
+    if r >= 0 and r < nm and c.m[r] == j:
+        return r
+    return -1
+
+
+@jit
+def _try_member_pair(c, a, b, npairs, cap, w):
+    """Members ``a < b`` as pair ``npairs`` if they can meet within the step
+    (:func:`meet_reach`). Returns the number of pairs."""
+    c.pa[npairs] = a
+    c.pb[npairs] = b
+    gap, _vn, _d, _v2 = _pair_normal(c, npairs, c.x0, c.v0, w)
+    if gap >= meet_reach(_speed(c.v0, a), _speed(c.v0, b), w.prm):
+        return npairs
+    if npairs >= cap:
+        w.ledger.stats[STAT_CLUSTER_PAIRS_DROPPED] += 1
+        return npairs
+    return npairs + 1
+
+
+@jit
+def _member_pairs(c, nm, w, by_grid):
+    """Every pair of members that can meet within the step (a member's
+    collision search passes over the other members), ordered by the first
+    member and then the second. ``by_grid``: each member's partners among
+    the grains the cell grid holds within reach of the fastest member
+    (the members stand where the step began, where the grid put them;
+    ``w.slack`` covers the rest), sorted, instead of every other member.
+    Returns the number of pairs."""
+    cap = member_pair_cap(c, w.prm)
+    npairs = 0
+    if not by_grid:
+        for a in range(nm):
+            for b in range(a + 1, nm):
+                npairs = _try_member_pair(c, a, b, npairs, cap, w)
+        return npairs
+    g, prm, grid, cand = w.grains, w.prm, w.grid, w.scr.cand
+    s_max = 0.0
+    for m in range(nm):
+        s_max = max(s_max, _speed(c.v0, m))
+    part = c.skip  # free until the collision searches
+    for a in range(nm):
+        x = c.x0[a]
+        reach = (g.radius[c.m[a]] + prm.r_max + meet_reach(_speed(c.v0, a), s_max, prm)
+                 + w.slack)
+        k = gather(x[0], x[1], reach, x[2] - reach, x[2] + reach, grid.head, grid.nxt,
+                   grid.dims, grid.sizes, cand)
+        if k < 0:  # cannot happen (scr.cand holds every grain); never "no pairs"
+            report_overflow(w.scr, OVERFLOW_CANDIDATES, c.m[a])
+            return npairs
+        nb = 0
+        for p in range(k):
+            b = member_row(c, nm, cand[p])
+            if b > a:
+                part[nb] = b
+                nb += 1
+        part[:nb].sort()
+        prev = -1
+        for q in range(nb):
+            b = part[q]
+            if b != prev:
+                npairs = _try_member_pair(c, a, b, npairs, cap, w)
+            prev = b
+    return npairs
 
 
 @jit
@@ -1423,15 +1546,13 @@ def _locate_loss(c, nm, npairs, t, h, lmin0, lmin, w):
 
 @jit
 def _skip_list(c, nm, npairs, m, prm):
-    """The grains member ``m``'s collision search passes over, into
-    ``c.skip``: the other members (their contacts are the cluster's pairs)
-    and the resting grains it pressed on when the leg began (held by the
-    pairs' forces, not met afresh); with ``step_end``, all its pairs with
-    the bed and the supports it has left. Returns how many."""
+    """The grains besides the other members (their contacts are the
+    cluster's pairs; :func:`member_row`) that member ``m``'s collision
+    search passes over, into ``c.skip``: the resting grains it pressed on
+    when the leg began (held by the pairs' forces, not met afresh); with
+    ``step_end``, all its pairs with the bed and the supports it has left.
+    Returns how many."""
     n = 0
-    for e in range(nm):
-        c.skip[n] = c.m[e]
-        n += 1
     lo, hi = _bed_pairs_of(c, npairs, m)
     for p in range(lo, hi):
         if c.act[p] or step_end(prm):
@@ -1462,7 +1583,7 @@ def _first_collision(c, nm, npairs, s_end, w):
         n_skip = _skip_list(c, nm, npairs, m, w.prm)
         ctx = _member_ctx(c, m, w)
         s, j = earliest_collision(c.x0[m], c.v0[m], s_end, c.x1[m], c.v1[m], ctx, w.grid,
-                                  w.slack, xs, c.skip, n_skip)
+                                  w.slack, xs, c.skip, n_skip, c.row, c.m, nm)
         if j != NONE and s < s_col:
             s_col, m_col, j_col = s, m, j
     return s_col, m_col, j_col
@@ -1478,7 +1599,7 @@ def advance_cluster(root, t, w):
     # starts (supports, forces); the paths; the collision searches; the
     # impacts; the step's end
     c0 = cycles()
-    nm, npairs = _gather(root, t, w)
+    c, nm, npairs = _gather(root, t, w)
     stats[STAT_CLUSTER_STEPS] += 1
     stats[STAT_CLUSTER_MEMBERS] += nm
     stats[STAT_MOVING_STEPS] += nm

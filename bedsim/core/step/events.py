@@ -17,7 +17,7 @@ from bedsim.core.state import FLOOR, NONE
 from bedsim.core.step.buffers import OVERFLOW_CANDIDATES, report_overflow
 from bedsim.core.step.integrate import hermite, path_point, settle_on_supports
 from bedsim.core.step.momentum import clear, copy_into
-from bedsim.core.step.supports import holds_value
+from bedsim.core.step.supports import holds_value, is_row
 
 LEFT_SAMPLES = 10
 """Times at which a touching contact penetrated later in a leg is tested
@@ -147,13 +147,14 @@ def exact_contact(j, x0, v0, t, s_col, ctx, xs, vs, x1, v1, lam):
 
 
 @jit
-def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_skip):
+def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_skip, row,
+                       members, nm):
     """The first new contact along the leg of grain ``ctx.i`` from (x0, v0) of
     duration ``hs`` [s] ending at (x_end, v_end): a grain (resting or moving,
-    but not its supports nor the ``n_skip`` grains in ``skip``, the other
-    members of its cluster) or the floor (unless it is a support, or in
-    ``skip``: a cluster's member pressing on it, or one that meets it where
-    the cluster's step ends).
+    but not its supports, nor the other ``nm`` members ``members`` of its
+    cluster, found by their ``row``, nor the ``n_skip`` grains in ``skip``:
+    resting grains a member presses on or meets where the cluster's step
+    ends) or the floor (unless it is a support or in ``skip``).
 
     Candidates are found along the swept chord, widened by a bound on the
     path's deviation from it, so a grain fast enough to pass a neighbour
@@ -196,7 +197,7 @@ def earliest_collision(x0, v0, hs, x_end, v_end, ctx, grid, slack, xs, skip, n_s
         j = cand[p]
         if j == i:
             continue
-        if holds_value(sups, k, j) or holds_value(skip, n_skip, j):
+        if holds_value(sups, k, j) or is_row(row, members, nm, j) or holds_value(skip, n_skip, j):
             continue
         # nearest image of j to the start, and the chord's closest approach
         cx = x0[0] - min_image(x0[0] - pos[j, 0], length)

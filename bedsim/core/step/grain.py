@@ -401,7 +401,7 @@ def advance(i, t, t_from, h_left, w):
         c1 = cycles()
         stats[PHASE_INTEGRATE] += c1 - c0
         s_col, j_col = earliest_collision(x0, v0, s_loss, x1, v1, ctx, w.grid, w.slack, xs,
-                                          partners, 0)
+                                          partners, 0, partners, partners, 0)
         c2 = cycles()
         stats[PHASE_COLLIDE] += c2 - c1
         if s_col <= s_loss and j_col != NONE:

@@ -30,6 +30,17 @@ def holds_value(arr, n, value):
 
 
 @jit
+def is_row(row, members, n, j):
+    """Is grain ``j`` one of the ``n`` grains ``members[:n]``, given each
+    member's index in ``row`` (``row[members[r]] == r``; any value for the
+    others)? Constant time, where :func:`holds_value` scans."""
+    if n == 0:
+        return False
+    r = row[j]
+    return r >= 0 and r < n and members[r] == j
+
+
+@jit
 def resting_contacts(i, x, r, g, grid, prm, slack, scr, slow_ok=False, tol_scale=1.0):
     """Contacts of grain ``i`` (radius ``r`` [m]) at ``x`` that can carry it:
     grains at rest or fixed and the floor; with ``slow_ok`` also grains
